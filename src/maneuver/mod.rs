@@ -1,0 +1,667 @@
+//! Standard manoeuvres and their metrics (Seed §4; physics.md §8): the servo step response,
+//! the forward run at maximum input, the turning circle and the 20/20 zig-zag. Each is a
+//! function of any [`Vehicle`] returning a typed result and the recorded trajectory.
+//!
+//! Metrics that the tail beat would make jitter (heading, surge speed) are read from the
+//! cycle-averaged signal: a centred moving average over exactly one beat period for
+//! post-processing, a causal one for the zig-zag trigger (physics.md §8.2).
+
+pub mod signal;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{positive, ParamError, SimError};
+use crate::math::G_M_S2;
+use crate::model::vehicle::{Input, Vehicle};
+use crate::sim::{simulate, SimSettings, Trajectory};
+use signal::{centred_mean, first_crossing, kasa_circle_fit, mean, sample_at};
+
+/// Servo step test settings (Seed Fig. 3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StepSettings {
+    /// Step size (degrees): the sequence is 0 → +A → −A → 0.
+    pub amplitude_deg: f64,
+    /// Hold time of each level (s).
+    pub hold_s: f64,
+}
+
+impl Default for StepSettings {
+    fn default() -> Self {
+        Self {
+            amplitude_deg: 30.0,
+            hold_s: 1.0,
+        }
+    }
+}
+
+/// Forward run settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurgeSettings {
+    /// Run length from rest (s).
+    pub duration_s: f64,
+    /// Final window over which the steady speed and power are averaged (s; trimmed to whole
+    /// beat periods).
+    pub window_s: f64,
+}
+
+impl Default for SurgeSettings {
+    fn default() -> Self {
+        Self {
+            duration_s: 60.0,
+            window_s: 10.0,
+        }
+    }
+}
+
+/// Turning-circle settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TurnSettings {
+    /// Straight approach at full throttle before the execute (s).
+    pub approach_s: f64,
+    /// Whole run, approach included (s).
+    pub duration_s: f64,
+}
+
+impl Default for TurnSettings {
+    fn default() -> Self {
+        Self {
+            approach_s: 30.0,
+            duration_s: 90.0,
+        }
+    }
+}
+
+/// Zig-zag settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ZigzagSettings {
+    /// Straight approach at full throttle before the first execute (s).
+    pub approach_s: f64,
+    /// Heading change that reverses the steer (degrees; 20 for the 20/20 test, whose steer is
+    /// the vehicle's maximum).
+    pub heading_deg: f64,
+    /// Whole run, approach included (s).
+    pub duration_s: f64,
+}
+
+impl Default for ZigzagSettings {
+    fn default() -> Self {
+        Self {
+            approach_s: 30.0,
+            heading_deg: 20.0,
+            duration_s: 70.0,
+        }
+    }
+}
+
+/// All manoeuvre settings (the `[maneuvers]` table of a vehicle file).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ManeuverSettings {
+    /// Servo step.
+    pub step: StepSettings,
+    /// Forward run.
+    pub surge: SurgeSettings,
+    /// Turning circle.
+    pub turn: TurnSettings,
+    /// Zig-zag.
+    pub zigzag: ZigzagSettings,
+}
+
+impl ManeuverSettings {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("maneuvers.step.amplitude_deg", self.step.amplitude_deg)?;
+        positive("maneuvers.step.hold_s", self.step.hold_s)?;
+        positive("maneuvers.surge.duration_s", self.surge.duration_s)?;
+        positive("maneuvers.surge.window_s", self.surge.window_s)?;
+        crate::error::check(
+            self.surge.window_s < self.surge.duration_s,
+            "maneuvers.surge.window_s",
+            self.surge.window_s,
+            "must be shorter than maneuvers.surge.duration_s",
+        )?;
+        positive("maneuvers.turn.approach_s", self.turn.approach_s)?;
+        positive("maneuvers.turn.duration_s", self.turn.duration_s)?;
+        positive("maneuvers.zigzag.approach_s", self.zigzag.approach_s)?;
+        positive("maneuvers.zigzag.heading_deg", self.zigzag.heading_deg)?;
+        positive("maneuvers.zigzag.duration_s", self.zigzag.duration_s)
+    }
+}
+
+/// The four manoeuvres.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Maneuver {
+    /// Servo step response (±A degrees).
+    Step,
+    /// Forward run at maximum input.
+    Surge,
+    /// Turning circle at maximum steer.
+    Turn,
+    /// 20/20 zig-zag.
+    Zigzag,
+}
+
+impl Maneuver {
+    /// All manoeuvres, in the Seed's order.
+    pub const ALL: [Maneuver; 4] = [
+        Maneuver::Step,
+        Maneuver::Surge,
+        Maneuver::Turn,
+        Maneuver::Zigzag,
+    ];
+
+    /// Lower-case name.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Maneuver::Step => "step",
+            Maneuver::Surge => "surge",
+            Maneuver::Turn => "turn",
+            Maneuver::Zigzag => "zigzag",
+        }
+    }
+}
+
+/// Metrics of any manoeuvre as (name with unit, value) pairs, in a fixed order.
+pub type MetricList = Vec<(&'static str, f64)>;
+
+/// Servo step-response metrics (on the 0 → +A step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepMetrics {
+    /// 10–90 % rise time (s).
+    pub rise_time_s: f64,
+    /// Overshoot beyond the step, in % of the step.
+    pub overshoot_pct: f64,
+    /// Time to stay within ±2 % of the step (s).
+    pub settling_time_s: f64,
+    /// Peak output speed during the run (°/s).
+    pub peak_speed_deg_s: f64,
+}
+
+impl StepMetrics {
+    /// Named values.
+    #[must_use]
+    pub fn list(&self) -> MetricList {
+        vec![
+            ("rise_time_s", self.rise_time_s),
+            ("overshoot_pct", self.overshoot_pct),
+            ("settling_time_s", self.settling_time_s),
+            ("peak_speed_deg_s", self.peak_speed_deg_s),
+        ]
+    }
+}
+
+/// Forward-run metrics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurgeMetrics {
+    /// Largest instantaneous surge speed (m/s).
+    pub max_surge_speed_m_s: f64,
+    /// Cycle-averaged surge speed over the final window (m/s).
+    pub steady_surge_speed_m_s: f64,
+    /// Time for the cycle-averaged speed to reach 90 % of the steady speed (s).
+    pub time_to_90pct_s: f64,
+    /// Mean electrical power over the final window (W).
+    pub mean_power_w: f64,
+    /// Cost of transport P / (m g U) (–).
+    pub cost_of_transport: f64,
+    /// Relative change of the cycle-averaged speed between the last two windows (–): a check
+    /// that the run was long enough.
+    pub steady_drift: f64,
+}
+
+impl SurgeMetrics {
+    /// Named values.
+    #[must_use]
+    pub fn list(&self) -> MetricList {
+        vec![
+            ("max_surge_speed_m_s", self.max_surge_speed_m_s),
+            ("steady_surge_speed_m_s", self.steady_surge_speed_m_s),
+            ("time_to_90pct_s", self.time_to_90pct_s),
+            ("mean_power_w", self.mean_power_w),
+            ("cost_of_transport", self.cost_of_transport),
+            ("steady_drift", self.steady_drift),
+        ]
+    }
+}
+
+/// Turning-circle metrics (IMO MSC.137(76) definitions; physics.md §8.1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TurnMetrics {
+    /// Steady turning radius from the circle fit to the CO track over the last revolution (m).
+    pub steady_turn_radius_m: f64,
+    /// Steady turning radius Ū/|r̄| over the same revolution (m).
+    pub steady_turn_radius_speed_m: f64,
+    /// Advance at 90° heading change (m).
+    pub advance_m: f64,
+    /// Transfer at 90° heading change (m).
+    pub transfer_m: f64,
+    /// Tactical diameter: transfer at 180° heading change (m).
+    pub tactical_diameter_m: f64,
+    /// Steady speed in the turn (m/s).
+    pub steady_turn_speed_m_s: f64,
+    /// Steady yaw rate (°/s).
+    pub steady_yaw_rate_deg_s: f64,
+    /// Mean drift angle atan2(v, u) in the steady turn (°).
+    pub drift_angle_deg: f64,
+}
+
+impl TurnMetrics {
+    /// Named values.
+    #[must_use]
+    pub fn list(&self) -> MetricList {
+        vec![
+            ("steady_turn_radius_m", self.steady_turn_radius_m),
+            (
+                "steady_turn_radius_speed_m",
+                self.steady_turn_radius_speed_m,
+            ),
+            ("advance_m", self.advance_m),
+            ("transfer_m", self.transfer_m),
+            ("tactical_diameter_m", self.tactical_diameter_m),
+            ("steady_turn_speed_m_s", self.steady_turn_speed_m_s),
+            ("steady_yaw_rate_deg_s", self.steady_yaw_rate_deg_s),
+            ("drift_angle_deg", self.drift_angle_deg),
+        ]
+    }
+}
+
+/// Zig-zag metrics (IMO MSC.137(76); physics.md §8.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ZigzagMetrics {
+    /// First overshoot angle (°).
+    pub first_overshoot_deg: f64,
+    /// First overshoot, 100 × angle / switch heading (%).
+    pub first_overshoot_pct: f64,
+    /// Second overshoot angle (°).
+    pub second_overshoot_deg: f64,
+    /// Second overshoot (%).
+    pub second_overshoot_pct: f64,
+    /// First execute to the first switch heading (s).
+    pub initial_turning_time_s: f64,
+    /// Second execute to the first heading peak (s).
+    pub time_to_check_yaw_s: f64,
+    /// First to third execute (s).
+    pub period_s: f64,
+}
+
+impl ZigzagMetrics {
+    /// Named values.
+    #[must_use]
+    pub fn list(&self) -> MetricList {
+        vec![
+            ("first_overshoot_deg", self.first_overshoot_deg),
+            ("first_overshoot_pct", self.first_overshoot_pct),
+            ("second_overshoot_deg", self.second_overshoot_deg),
+            ("second_overshoot_pct", self.second_overshoot_pct),
+            ("initial_turning_time_s", self.initial_turning_time_s),
+            ("time_to_check_yaw_s", self.time_to_check_yaw_s),
+            ("period_s", self.period_s),
+        ]
+    }
+}
+
+/// Metrics of one manoeuvre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Metrics {
+    /// Servo step.
+    Step(StepMetrics),
+    /// Forward run.
+    Surge(SurgeMetrics),
+    /// Turning circle.
+    Turn(TurnMetrics),
+    /// Zig-zag.
+    Zigzag(ZigzagMetrics),
+}
+
+impl Metrics {
+    /// Named values.
+    #[must_use]
+    pub fn list(&self) -> MetricList {
+        match self {
+            Metrics::Step(m) => m.list(),
+            Metrics::Surge(m) => m.list(),
+            Metrics::Turn(m) => m.list(),
+            Metrics::Zigzag(m) => m.list(),
+        }
+    }
+}
+
+/// Error for a run too short to measure what it should.
+fn too_short(key: &'static str, value: f64, what: &str) -> SimError {
+    SimError::Param(ParamError::new(key, value, what))
+}
+
+/// Samples per oscillation period at the vehicle step (1 for a non-oscillating propulsor).
+fn period_samples<V: Vehicle>(v: &V, settings: &SimSettings) -> usize {
+    v.oscillation_period_s(1.0)
+        .map_or(1, |p| (p / settings.dt_vehicle_s).round().max(1.0) as usize)
+}
+
+/// Runs one manoeuvre.
+///
+/// # Errors
+/// A diverging simulation, or a run too short for its metric.
+pub fn run<V: Vehicle>(
+    v: &V,
+    sim: &SimSettings,
+    m: &ManeuverSettings,
+    which: Maneuver,
+) -> Result<(Metrics, Trajectory), SimError> {
+    m.validate()?;
+    Ok(match which {
+        Maneuver::Step => {
+            let (a, t) = servo_step(v, sim, &m.step)?;
+            (Metrics::Step(a), t)
+        }
+        Maneuver::Surge => {
+            let (a, t) = surge(v, sim, &m.surge)?;
+            (Metrics::Surge(a), t)
+        }
+        Maneuver::Turn => {
+            let (a, t) = turning_circle(v, sim, &m.turn)?;
+            (Metrics::Turn(a), t)
+        }
+        Maneuver::Zigzag => {
+            let (a, t) = zigzag(v, sim, &m.zigzag)?;
+            (Metrics::Zigzag(a), t)
+        }
+    })
+}
+
+/// Servo step response (Seed Fig. 3): 0 → +A → −A → 0, each held `hold_s`, vehicle free and
+/// not propelled. The servo is recorded at the fast step (the vehicle loop runs at the fast
+/// step too, so the record resolves the ≈ 0.1 s rise).
+///
+/// # Errors
+/// A diverging simulation.
+pub fn servo_step<V: Vehicle>(
+    v: &V,
+    sim: &SimSettings,
+    s: &StepSettings,
+) -> Result<(StepMetrics, Trajectory), SimError> {
+    let fine = SimSettings {
+        dt_fast_s: sim.dt_fast_s,
+        dt_vehicle_s: sim.dt_fast_s,
+    };
+    let a = s.amplitude_deg.to_radians();
+    let t0 = 0.1;
+    let hold = s.hold_s;
+    let traj = simulate(v, &fine, t0 + 3.0 * hold, |t, _, _| {
+        let level = if t < t0 {
+            0.0
+        } else if t < t0 + hold {
+            a
+        } else if t < t0 + 2.0 * hold {
+            -a
+        } else {
+            0.0
+        };
+        Input {
+            throttle: 0.0,
+            steer: 0.0,
+            servo_rad: Some(level),
+        }
+    })?;
+    let ang: Vec<f64> = traj.channels.iter().map(|c| c.servo_rad).collect();
+    let i0 = traj.t_s.partition_point(|&t| t < t0);
+    let i1 = traj.t_s.partition_point(|&t| t < t0 + hold);
+    let t = &traj.t_s;
+    let r10 = first_crossing(t, &ang, 0.1 * a, i0, true).unwrap_or(f64::NAN);
+    let r90 = first_crossing(t, &ang, 0.9 * a, i0, true).unwrap_or(f64::NAN);
+    let peak = ang[i0..i1].iter().copied().fold(f64::MIN, f64::max);
+    let band = 0.02 * a;
+    let last_out = (i0..i1)
+        .rev()
+        .find(|&i| (ang[i] - a).abs() > band)
+        .unwrap_or(i0);
+    let peak_speed = traj
+        .channels
+        .windows(2)
+        .zip(t.windows(2))
+        .map(|(c, tt)| ((c[1].servo_rad - c[0].servo_rad) / (tt[1] - tt[0])).abs())
+        .fold(0.0, f64::max);
+    Ok((
+        StepMetrics {
+            rise_time_s: r90 - r10,
+            overshoot_pct: 100.0 * ((peak - a) / a).max(0.0),
+            settling_time_s: t[(last_out + 1).min(i1 - 1)] - t0,
+            peak_speed_deg_s: peak_speed.to_degrees(),
+        },
+        traj,
+    ))
+}
+
+/// Forward run at maximum input from rest (Seed Fig. 8).
+///
+/// # Errors
+/// A diverging simulation.
+pub fn surge<V: Vehicle>(
+    v: &V,
+    sim: &SimSettings,
+    s: &SurgeSettings,
+) -> Result<(SurgeMetrics, Trajectory), SimError> {
+    let traj = simulate(v, sim, s.duration_s, |_, _, _| Input {
+        throttle: 1.0,
+        steer: 0.0,
+        servo_rad: None,
+    })?;
+    let w = period_samples(v, sim);
+    let u: Vec<f64> = traj.nu.iter().map(|n| n[0]).collect();
+    let u_avg = centred_mean(&u, w);
+    let n = u.len();
+    // Whole periods in the window, ending at the last sample.
+    let win = ((s.window_s / sim.dt_vehicle_s).round() as usize / w).max(1) * w;
+    if 2 * win >= n {
+        return Err(too_short(
+            "maneuvers.surge.duration_s",
+            s.duration_s,
+            "must exceed twice maneuvers.surge.window_s",
+        ));
+    }
+    let steady = mean(&u[n - win..]);
+    let previous = mean(&u[n - 2 * win..n - win]);
+    let power = mean(&traj.power_w[n - win..]);
+    let t90 = first_crossing(&traj.t_s, &u_avg, 0.9 * steady, 0, true).unwrap_or(f64::NAN);
+    Ok((
+        SurgeMetrics {
+            max_surge_speed_m_s: u.iter().copied().fold(f64::MIN, f64::max),
+            steady_surge_speed_m_s: steady,
+            time_to_90pct_s: t90,
+            mean_power_w: power,
+            cost_of_transport: power / (v.mass_kg() * G_M_S2 * steady),
+            steady_drift: (steady - previous) / steady,
+        },
+        traj,
+    ))
+}
+
+/// Cycle-averaged heading relative to its value at `i_exec` (rad).
+fn heading_change(traj: &Trajectory, w: usize, i_exec: usize) -> Vec<f64> {
+    let psi: Vec<f64> = traj.eta.iter().map(|e| e[5]).collect();
+    let avg = centred_mean(&psi, w);
+    let p0 = avg[i_exec];
+    avg.iter().map(|p| p - p0).collect()
+}
+
+/// Turning circle at maximum steer after a straight approach (Seed Fig. 9; IMO MSC.137(76)).
+///
+/// # Errors
+/// A diverging simulation, or a run that does not turn 90° + one full revolution.
+pub fn turning_circle<V: Vehicle>(
+    v: &V,
+    sim: &SimSettings,
+    s: &TurnSettings,
+) -> Result<(TurnMetrics, Trajectory), SimError> {
+    let approach = s.approach_s;
+    let traj = simulate(v, sim, s.duration_s, |t, _, _| Input {
+        throttle: 1.0,
+        steer: if t < approach { 0.0 } else { 1.0 },
+        servo_rad: None,
+    })?;
+    let w = period_samples(v, sim);
+    let t = &traj.t_s;
+    let i_exec = t.partition_point(|&x| x < approach);
+    let dpsi = heading_change(&traj, w, i_exec);
+    let x: Vec<f64> = traj.eta.iter().map(|e| e[0]).collect();
+    let y: Vec<f64> = traj.eta.iter().map(|e| e[1]).collect();
+    let psi0 = sample_at(
+        t,
+        &centred_mean(&traj.eta.iter().map(|e| e[5]).collect::<Vec<_>>(), w),
+        approach,
+    );
+    let (x0, y0) = (x[i_exec], y[i_exec]);
+    let along = |tq: f64| {
+        (sample_at(t, &x, tq) - x0) * psi0.cos() + (sample_at(t, &y, tq) - y0) * psi0.sin()
+    };
+    let across = |tq: f64| {
+        -(sample_at(t, &x, tq) - x0) * psi0.sin() + (sample_at(t, &y, tq) - y0) * psi0.cos()
+    };
+    let sign = if dpsi.last().copied().unwrap_or(0.0) >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
+    let sdpsi: Vec<f64> = dpsi.iter().map(|d| sign * d).collect();
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let total = sdpsi.last().copied().unwrap_or(0.0);
+    if total < 2.0 * std::f64::consts::PI + half_pi {
+        return Err(too_short(
+            "maneuvers.turn.duration_s",
+            s.duration_s,
+            &format!("the vehicle turned only {:.0}° after the execute; the steady radius needs 90° + one revolution", total.to_degrees()),
+        ));
+    }
+    let t90 = first_crossing(t, &sdpsi, half_pi, i_exec, true).unwrap_or(f64::NAN);
+    let t180 = first_crossing(t, &sdpsi, 2.0 * half_pi, i_exec, true).unwrap_or(f64::NAN);
+    // The last full revolution of (cycle-averaged) heading, trimmed to whole beat periods.
+    let t_rev = first_crossing(t, &sdpsi, total - 2.0 * std::f64::consts::PI, i_exec, true)
+        .unwrap_or(t[i_exec]);
+    let n = t.len();
+    let mut i_rev = t.partition_point(|&a| a < t_rev);
+    if w > 1 {
+        i_rev = n - 1 - ((n - 1 - i_rev) / w) * w;
+    }
+    let speed: Vec<f64> = (i_rev..n - 1).map(|i| traj.speed_m_s(i)).collect();
+    let r: Vec<f64> = traj.nu[i_rev..n - 1].iter().map(|nu| nu[5]).collect();
+    let drift: Vec<f64> = traj.nu[i_rev..n - 1]
+        .iter()
+        .map(|nu| nu[1].atan2(nu[0]))
+        .collect();
+    let (u_bar, r_bar) = (mean(&speed), mean(&r));
+    let fit = kasa_circle_fit(&x[i_rev..], &y[i_rev..]).map_or(f64::NAN, |c| c.2);
+    Ok((
+        TurnMetrics {
+            steady_turn_radius_m: fit,
+            steady_turn_radius_speed_m: u_bar / r_bar.abs(),
+            advance_m: along(t90),
+            transfer_m: sign * across(t90),
+            tactical_diameter_m: sign * across(t180),
+            steady_turn_speed_m_s: u_bar,
+            steady_yaw_rate_deg_s: r_bar.to_degrees(),
+            drift_angle_deg: mean(&drift).to_degrees(),
+        },
+        traj,
+    ))
+}
+
+/// 20/20 zig-zag (Seed Fig. 10; IMO MSC.137(76); MSS `zigzag.m`): full steer to starboard;
+/// when the causal cycle-averaged heading change reaches +ψ_s the steer reverses, at −ψ_s it
+/// reverses again.
+///
+/// # Errors
+/// A diverging simulation, or a run too short for three executes.
+pub fn zigzag<V: Vehicle>(
+    v: &V,
+    sim: &SimSettings,
+    s: &ZigzagSettings,
+) -> Result<(ZigzagMetrics, Trajectory), SimError> {
+    let approach = s.approach_s;
+    let psi_s = s.heading_deg.to_radians();
+    let w = period_samples(v, sim);
+    // Causal moving averages of ψ and r over the last beat period (ring buffers, allocated
+    // once), as an on-board controller would compute them. The mean over the last period lags
+    // the cycle-averaged heading by half a period, so the trigger advances it by r̄ (T − h)/2
+    // (exact in a steady turn). Without this the 1 Hz beat alone would add r T/2 (≈ 10° at
+    // 20 °/s) to the overshoot, a property of the filter rather than of the vehicle.
+    let mut ring = vec![0.0; w];
+    let mut ring_r = vec![0.0; w];
+    let (mut filled, mut head, mut sum, mut sum_r) = (0usize, 0usize, 0.0f64, 0.0f64);
+    let half_period = 0.5 * (w as f64 - 1.0) * sim.dt_vehicle_s;
+    let mut psi_ref: Option<f64> = None;
+    let mut steer = 1.0;
+    let mut executes: Vec<f64> = Vec::with_capacity(16);
+    let traj = simulate(v, sim, s.duration_s, |t, eta, nu| {
+        sum += eta[5] - ring[head];
+        sum_r += nu[5] - ring_r[head];
+        ring[head] = eta[5];
+        ring_r[head] = nu[5];
+        head = (head + 1) % w;
+        filled = (filled + 1).min(w);
+        let psi_f = (sum + sum_r * half_period) / filled as f64;
+        if t < approach {
+            return Input {
+                throttle: 1.0,
+                steer: 0.0,
+                servo_rad: None,
+            };
+        }
+        let p0 = *psi_ref.get_or_insert_with(|| {
+            executes.push(t);
+            psi_f
+        });
+        let d = psi_f - p0;
+        if steer > 0.0 && d >= psi_s {
+            steer = -1.0;
+            executes.push(t);
+        } else if steer < 0.0 && d <= -psi_s {
+            steer = 1.0;
+            executes.push(t);
+        }
+        Input {
+            throttle: 1.0,
+            steer,
+            servo_rad: None,
+        }
+    })?;
+    if executes.len() < 3 {
+        return Err(too_short(
+            "maneuvers.zigzag.duration_s",
+            s.duration_s,
+            &format!(
+                "only {} executes happened; the metrics need three",
+                executes.len()
+            ),
+        ));
+    }
+    let t = &traj.t_s;
+    let i_exec = t.partition_point(|&x| x < executes[0]);
+    let dpsi = heading_change(&traj, w, i_exec);
+    let idx = |tq: f64| t.partition_point(|&x| x < tq);
+    let (i2, i3) = (idx(executes[1]), idx(executes[2]));
+    let i4 = executes.get(3).map_or(t.len(), |&e| idx(e));
+    let (k_peak, peak) =
+        (i2..i3)
+            .map(|i| (i, dpsi[i]))
+            .fold((i2, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+    let trough = dpsi[i3..i4].iter().copied().fold(f64::MAX, f64::min);
+    let first = (peak - psi_s).to_degrees();
+    let second = (-trough - psi_s).to_degrees();
+    let hs = s.heading_deg;
+    Ok((
+        ZigzagMetrics {
+            first_overshoot_deg: first,
+            first_overshoot_pct: 100.0 * first / hs,
+            second_overshoot_deg: second,
+            second_overshoot_pct: 100.0 * second / hs,
+            initial_turning_time_s: executes[1] - executes[0],
+            time_to_check_yaw_s: t[k_peak] - executes[1],
+            period_s: executes[2] - executes[0],
+        },
+        traj,
+    ))
+}

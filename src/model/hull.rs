@@ -1,0 +1,591 @@
+//! Hull dynamics shared by both vehicles: Fossen's 6-DOF model (Seed eq. 3; physics.md §3)
+//!
+//! ```text
+//!   M ν̇ + C(ν) ν + D(ν) ν + g(η) = τ,   M = M_RB + M_A,  C = C_RB + C_A
+//! ```
+//!
+//! * M_RB: uniform prolate spheroid with the CG a distance z_g below the CO (Fossen eq. 3.44;
+//!   MSS `spheroid.m`, `Hmtrx.m`), I_y and I_z scaled by an estimated factor for the tail mass.
+//! * M_A: Lamb's k-factors for the spheroid (Fossen 1994 §2.4; MSS `imlay61.m`), plus a strip
+//!   estimate of the added mass of appendages (tail, fin) in sway and yaw, *including* the
+//!   sway–yaw coupling Y_ṙ = N_v̇ that an aft appendage brings (physics.md §3.3).
+//! * C(ν) from M by Fossen (2021) Thm 3.2 (MSS `m2c.m`), skew-symmetric, so νᵀCν = 0. The
+//!   Seed's printed eq. 6 is *not* used: it has the transcription errors listed in physics.md
+//!   §3.4 and would inject energy.
+//! * Munk moment: kept by default (`added_mass_coriolis = "full"`), because it is physically
+//!   right for a slender body and the cross-flow drag below supplies the yaw damping that
+//!   stabilises it. `"mss_reduced"` zeroes C_A(1,5),(5,1),(1,6),(6,1),(2,6),(6,2),(3,5),(5,3) as
+//!   MSS `remus100.m` and PVS `remus100.py` do; both forms stay skew-symmetric.
+//! * D(ν): quadratic surge drag on the frontal area (Seed eq. 7), cross-flow drag integrated
+//!   over strips in sway/heave and yaw/pitch (MSS `crossFlowDrag.m`), linear roll and pitch
+//!   damping at a given damping ratio (MSS/PVS REMUS).
+//! * g(η): MSS `gvect.m`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check, in_range, non_negative, positive, ParamError};
+use crate::math::{skew, Eta, Matrix3, Matrix6, Nu, Tau, Vector3, G_M_S2};
+
+/// Treatment of the added-mass Coriolis terms (the Munk-moment question, physics.md §3.4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AddedMassCoriolis {
+    /// C_A from M_A in full (Munk moment kept).
+    #[default]
+    Full,
+    /// The MSS REMUS reduction (Munk moment and its companions zeroed).
+    MssReduced,
+}
+
+/// Water properties.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Environment {
+    /// Water density ρ (kg/m³): 1000 for a fresh-water tank (physics.md §0).
+    pub water_density_kg_m3: f64,
+}
+
+impl Environment {
+    /// Checks the values.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        in_range(
+            "environment.water_density_kg_m3",
+            self.water_density_kg_m3,
+            900.0,
+            1100.0,
+        )
+    }
+}
+
+/// Hull parameters, as written in a vehicle file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HullParams {
+    /// Semi-major axis a (m): the hull is 2a long.
+    pub semi_major_m: f64,
+    /// Semi-minor axis b (m): the hull is 2b in diameter.
+    pub semi_minor_m: f64,
+    /// Vehicle mass m (kg); ρ·(4/3)πab² for neutral buoyancy.
+    pub mass_kg: f64,
+    /// CG below the CB, z_g (m); > 0 for roll and pitch stability.
+    pub cg_below_cb_m: f64,
+    /// Factor on the uniform-spheroid I_y = I_z, for mass carried aft by the tail (–).
+    pub pitch_yaw_inertia_factor: f64,
+    /// Factor on Lamb's added masses (–), 1 for the ideal spheroid; an identification handle.
+    pub added_mass_factor: f64,
+    /// K_ṗ = −r₄₄ I_x: roll added inertia ratio (MSS uses 0.3).
+    pub roll_added_inertia_ratio: f64,
+    /// Surge drag coefficient C_D,x on the frontal area πb² (–).
+    pub surge_drag_coefficient: f64,
+    /// Cross-flow drag coefficient C_D,c of the hull and tail sections (–).
+    pub cross_flow_drag_coefficient: f64,
+    /// Roll damping ratio ζ₄ (–).
+    pub roll_damping_ratio: f64,
+    /// Pitch damping ratio ζ₅ (–).
+    pub pitch_damping_ratio: f64,
+    /// Added-mass Coriolis terms: `"full"` (Munk moment kept) or `"mss_reduced"`.
+    #[serde(default)]
+    pub added_mass_coriolis: AddedMassCoriolis,
+}
+
+impl HullParams {
+    /// Checks every value.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        positive("hull.semi_major_m", self.semi_major_m)?;
+        positive("hull.semi_minor_m", self.semi_minor_m)?;
+        check(
+            self.semi_minor_m < self.semi_major_m,
+            "hull.semi_minor_m",
+            self.semi_minor_m,
+            &format!(
+                "must be smaller than hull.semi_major_m = {} (a prolate spheroid)",
+                self.semi_major_m
+            ),
+        )?;
+        positive("hull.mass_kg", self.mass_kg)?;
+        non_negative("hull.cg_below_cb_m", self.cg_below_cb_m)?;
+        check(
+            self.cg_below_cb_m < self.semi_minor_m,
+            "hull.cg_below_cb_m",
+            self.cg_below_cb_m,
+            "must lie inside the hull (below hull.semi_minor_m)",
+        )?;
+        in_range(
+            "hull.pitch_yaw_inertia_factor",
+            self.pitch_yaw_inertia_factor,
+            0.5,
+            5.0,
+        )?;
+        in_range("hull.added_mass_factor", self.added_mass_factor, 0.0, 3.0)?;
+        in_range(
+            "hull.roll_added_inertia_ratio",
+            self.roll_added_inertia_ratio,
+            0.0,
+            2.0,
+        )?;
+        non_negative("hull.surge_drag_coefficient", self.surge_drag_coefficient)?;
+        non_negative(
+            "hull.cross_flow_drag_coefficient",
+            self.cross_flow_drag_coefficient,
+        )?;
+        non_negative("hull.roll_damping_ratio", self.roll_damping_ratio)?;
+        non_negative("hull.pitch_damping_ratio", self.pitch_damping_ratio)
+    }
+}
+
+/// A slice of the body, for strip theory: position, local lateral depth and length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Strip {
+    /// Body x of the strip centre (m).
+    pub x_m: f64,
+    /// Lateral projected depth h(x) (m).
+    pub depth_m: f64,
+    /// Strip length dx (m).
+    pub length_m: f64,
+    /// Whether the strip carries quasi-steady cross-flow drag (false for the caudal fin,
+    /// whose lateral load is the Lighthill reactive force).
+    pub cross_flow: bool,
+}
+
+/// Lamb's k-factors (k₁ surge, k₂ sway/heave, k′ pitch/yaw) of a prolate spheroid with
+/// semi-axes a > b (Fossen 1994 §2.4; MSS `imlay61.m`; physics.md §3.3).
+#[must_use]
+pub fn lamb_k_factors(a_m: f64, b_m: f64) -> (f64, f64, f64) {
+    let e = (1.0 - (b_m / a_m).powi(2)).sqrt();
+    let e2 = e * e;
+    let lam = ((1.0 + e) / (1.0 - e)).ln();
+    let alpha0 = 2.0 * (1.0 - e2) / (e2 * e) * (0.5 * lam - e);
+    let beta0 = 1.0 / e2 - (1.0 - e2) / (2.0 * e2 * e) * lam;
+    let k1 = alpha0 / (2.0 - alpha0);
+    let k2 = beta0 / (2.0 - beta0);
+    let kp = e2 * e2 * (beta0 - alpha0) / ((2.0 - e2) * (2.0 * e2 - (2.0 - e2) * (beta0 - alpha0)));
+    (k1, k2, kp)
+}
+
+/// Rigid-body mass matrix about the CO for a CG at `r_g_m` (Fossen eq. 3.44):
+/// M_RB = [[m I, −m S(r_g)], [m S(r_g), I_g − m S(r_g)²]].
+#[must_use]
+pub fn rigid_body_mass_matrix(
+    mass_kg: f64,
+    inertia_cg_kg_m2: &Matrix3,
+    r_g_m: &Vector3,
+) -> Matrix6 {
+    let s = skew(r_g_m);
+    let mut m = Matrix6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Matrix3::identity() * mass_kg));
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-mass_kg * s));
+    m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(mass_kg * s));
+    m.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(inertia_cg_kg_m2 - mass_kg * s * s));
+    m
+}
+
+/// Coriolis–centripetal matrix from a mass matrix (Fossen 2021 Thm 3.2; MSS `m2c.m`):
+///
+/// ```text
+///   C(ν) = [[0, −S(M₁₁ν₁ + M₁₂ν₂)], [−S(M₁₁ν₁ + M₁₂ν₂), −S(M₂₁ν₁ + M₂₂ν₂)]]
+/// ```
+///
+/// after symmetrising M. Skew-symmetric for every ν.
+#[must_use]
+#[allow(non_snake_case)]
+pub fn m2c(M: &Matrix6, nu: &Nu) -> Matrix6 {
+    let M = 0.5 * (M + M.transpose());
+    let p = M * nu;
+    let s1 = skew(&Vector3::new(p[0], p[1], p[2]));
+    let s2 = skew(&Vector3::new(p[3], p[4], p[5]));
+    let mut c = Matrix6::zeros();
+    c.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-s1));
+    c.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-s1));
+    c.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-s2));
+    c
+}
+
+/// Restoring forces g(η) for weight W at r_g and buoyancy B at r_b (MSS `gvect.m`).
+#[must_use]
+pub fn restoring_forces(
+    weight_n: f64,
+    buoyancy_n: f64,
+    theta_rad: f64,
+    phi_rad: f64,
+    r_g_m: &Vector3,
+    r_b_m: &Vector3,
+) -> Tau {
+    let (sth, cth) = theta_rad.sin_cos();
+    let (sphi, cphi) = phi_rad.sin_cos();
+    let (w, b) = (weight_n, buoyancy_n);
+    Tau::new(
+        (w - b) * sth,
+        -(w - b) * cth * sphi,
+        -(w - b) * cth * cphi,
+        -(r_g_m.y * w - r_b_m.y * b) * cth * cphi + (r_g_m.z * w - r_b_m.z * b) * cth * sphi,
+        (r_g_m.z * w - r_b_m.z * b) * sth + (r_g_m.x * w - r_b_m.x * b) * cth * cphi,
+        -(r_g_m.x * w - r_b_m.x * b) * cth * sphi - (r_g_m.y * w - r_b_m.y * b) * sth,
+    )
+}
+
+/// Number of strips along the hull for the cross-flow integral (MSS uses 20).
+pub const HULL_STRIPS: usize = 20;
+
+/// Cross-flow strip with its precomputed drag factor ½ ρ C_D,c h dx (kg/m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DragStrip {
+    x_m: f64,
+    k_kg_per_m: f64,
+}
+
+/// Hull model with every matrix precomputed; the per-step work is [`Hull::acceleration`].
+#[derive(Debug, Clone, PartialEq)]
+#[allow(non_snake_case)]
+pub struct Hull {
+    /// Parameters as loaded.
+    pub p: HullParams,
+    /// Rigid-body mass matrix M_RB.
+    pub M_rb: Matrix6,
+    /// Added-mass matrix M_A (positive definite, i.e. minus the derivatives).
+    pub M_a: Matrix6,
+    /// M = M_RB + M_A.
+    pub M: Matrix6,
+    /// M⁻¹.
+    pub M_inv: Matrix6,
+    /// ½ ρ C_D,x π b² (kg/m): surge drag X = −k |u| u.
+    pub surge_drag_kg_per_m: f64,
+    strips: Vec<DragStrip>,
+    /// Weight W (N).
+    pub weight_n: f64,
+    /// Buoyancy B (N).
+    pub buoyancy_n: f64,
+    /// CG relative to the CO (m).
+    pub r_g_m: Vector3,
+    /// Linear roll damping (N·m·s/rad).
+    pub roll_damping_n_m_s: f64,
+    /// Linear pitch damping (N·m·s/rad).
+    pub pitch_damping_n_m_s: f64,
+}
+
+impl Hull {
+    /// Builds the hull with extra `appendages` strips (tail, fin) that add sway/yaw added
+    /// mass (factor `appendage_added_mass_factor` on the strip value (π/4) ρ h²) and
+    /// cross-flow drag.
+    ///
+    /// # Errors
+    /// If the parameters are invalid or M is not positive definite.
+    #[allow(non_snake_case)]
+    pub fn build(
+        p: &HullParams,
+        env: &Environment,
+        appendages: &[Strip],
+        appendage_added_mass_factor: f64,
+    ) -> Result<Self, ParamError> {
+        p.validate()?;
+        env.validate()?;
+        let rho = env.water_density_kg_m3;
+        let (a, b, m) = (p.semi_major_m, p.semi_minor_m, p.mass_kg);
+        let ix = 0.4 * m * b * b;
+        let iyz = 0.2 * m * (a * a + b * b) * p.pitch_yaw_inertia_factor;
+        let r_g = Vector3::new(0.0, 0.0, p.cg_below_cb_m);
+        let M_rb = rigid_body_mass_matrix(
+            m,
+            &Matrix3::from_diagonal(&Vector3::new(ix, iyz, iyz)),
+            &r_g,
+        );
+
+        let (k1, k2, kp) = lamb_k_factors(a, b);
+        let f = p.added_mass_factor;
+        // Lamb's added masses refer to the mass of the displaced fluid.
+        let m_disp = rho * 4.0 / 3.0 * std::f64::consts::PI * a * b * b;
+        let iy_disp = 0.2 * m_disp * (a * a + b * b);
+        let mut M_a = Matrix6::from_diagonal(&nalgebra::Vector6::new(
+            f * k1 * m_disp,
+            f * k2 * m_disp,
+            f * k2 * m_disp,
+            p.roll_added_inertia_ratio * ix,
+            f * kp * iy_disp,
+            f * kp * iy_disp,
+        ));
+        let (mut y_v, mut y_r, mut n_r) = (0.0, 0.0, 0.0);
+        for s in appendages {
+            let ma = appendage_added_mass_factor
+                * std::f64::consts::FRAC_PI_4
+                * rho
+                * s.depth_m
+                * s.depth_m
+                * s.length_m;
+            y_v += ma;
+            y_r += ma * s.x_m;
+            n_r += ma * s.x_m * s.x_m;
+        }
+        M_a[(1, 1)] += y_v;
+        M_a[(1, 5)] += y_r;
+        M_a[(5, 1)] += y_r;
+        M_a[(5, 5)] += n_r;
+        let M = M_rb + M_a;
+        let M_inv = M
+            .cholesky()
+            .ok_or_else(|| {
+                ParamError::new("hull.mass_kg", m, "mass matrix is not positive definite")
+            })?
+            .inverse();
+
+        let mut strips = Vec::with_capacity(HULL_STRIPS + appendages.len());
+        let dx = 2.0 * a / HULL_STRIPS as f64;
+        for i in 0..HULL_STRIPS {
+            let x = -a + (i as f64 + 0.5) * dx;
+            let h = 2.0 * b * (1.0 - (x / a).powi(2)).max(0.0).sqrt();
+            strips.push(DragStrip {
+                x_m: x,
+                k_kg_per_m: 0.5 * rho * p.cross_flow_drag_coefficient * h * dx,
+            });
+        }
+        for s in appendages.iter().filter(|s| s.cross_flow) {
+            strips.push(DragStrip {
+                x_m: s.x_m,
+                k_kg_per_m: 0.5 * rho * p.cross_flow_drag_coefficient * s.depth_m * s.length_m,
+            });
+        }
+
+        let weight_n = m * G_M_S2;
+        let buoyancy_n = m_disp * G_M_S2;
+        let bg_w = p.cg_below_cb_m * weight_n;
+        let roll_damping_n_m_s = 2.0 * p.roll_damping_ratio * (bg_w * M[(3, 3)]).sqrt();
+        let pitch_damping_n_m_s = 2.0 * p.pitch_damping_ratio * (bg_w * M[(4, 4)]).sqrt();
+        Ok(Self {
+            p: *p,
+            M_rb,
+            M_a,
+            M,
+            M_inv,
+            surge_drag_kg_per_m: 0.5
+                * rho
+                * p.surge_drag_coefficient
+                * std::f64::consts::PI
+                * b
+                * b,
+            strips,
+            weight_n,
+            buoyancy_n,
+            r_g_m: r_g,
+            roll_damping_n_m_s,
+            pitch_damping_n_m_s,
+        })
+    }
+
+    /// C(ν) = C_RB(ν) + C_A(ν), with the Munk-moment choice applied.
+    #[must_use]
+    pub fn coriolis_matrix(&self, nu: &Nu) -> Matrix6 {
+        m2c(&self.M_rb, nu) + self.coriolis_matrix_added_mass(nu)
+    }
+
+    /// Hydrodynamic damping force −D(ν)ν (N, N·m): the force the water applies.
+    #[must_use]
+    pub fn damping_force(&self, nu: &Nu) -> Tau {
+        let (u, v, w, p, q, r) = (nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]);
+        let (mut y, mut z, mut m, mut n) = (0.0, 0.0, 0.0, 0.0);
+        for s in &self.strips {
+            let vy = v + s.x_m * r;
+            let vz = w - s.x_m * q;
+            let fy = -s.k_kg_per_m * vy.abs() * vy;
+            let fz = -s.k_kg_per_m * vz.abs() * vz;
+            y += fy;
+            z += fz;
+            n += s.x_m * fy;
+            m -= s.x_m * fz;
+        }
+        Tau::new(
+            -self.surge_drag_kg_per_m * u.abs() * u,
+            y,
+            z,
+            -self.roll_damping_n_m_s * p,
+            m - self.pitch_damping_n_m_s * q,
+            n,
+        )
+    }
+
+    /// Restoring force g(η) (on the left-hand side of the equation of motion).
+    #[must_use]
+    pub fn restoring(&self, eta: &Eta) -> Tau {
+        restoring_forces(
+            self.weight_n,
+            self.buoyancy_n,
+            eta[4],
+            eta[3],
+            &self.r_g_m,
+            &Vector3::zeros(),
+        )
+    }
+
+    /// C(ν)ν without forming C: with the momentum p = Mν of Thm 3.2,
+    /// C(ν)ν = [ν₂ × p₁ ; ν₁ × p₁ + ν₂ × p₂] (C is linear in M, so C_RB + C_A = C(M)). The
+    /// `"mss_reduced"` option falls back to the explicit matrix for C_A.
+    #[inline]
+    #[must_use]
+    pub fn coriolis_force(&self, nu: &Nu) -> Tau {
+        #[inline]
+        fn momentum_form(m: &Matrix6, nu: &Nu) -> Tau {
+            let p = m * nu;
+            let v1 = Vector3::new(nu[0], nu[1], nu[2]);
+            let v2 = Vector3::new(nu[3], nu[4], nu[5]);
+            let p1 = Vector3::new(p[0], p[1], p[2]);
+            let p2 = Vector3::new(p[3], p[4], p[5]);
+            let a = v2.cross(&p1);
+            let b = v1.cross(&p1) + v2.cross(&p2);
+            Tau::new(a.x, a.y, a.z, b.x, b.y, b.z)
+        }
+        match self.p.added_mass_coriolis {
+            AddedMassCoriolis::Full => momentum_form(&self.M, nu),
+            AddedMassCoriolis::MssReduced => {
+                momentum_form(&self.M_rb, nu) + self.coriolis_matrix_added_mass(nu) * nu
+            }
+        }
+    }
+
+    fn coriolis_matrix_added_mass(&self, nu: &Nu) -> Matrix6 {
+        let mut c_a = m2c(&self.M_a, nu);
+        if self.p.added_mass_coriolis == AddedMassCoriolis::MssReduced {
+            for (i, j) in [
+                (0, 4),
+                (4, 0),
+                (0, 5),
+                (5, 0),
+                (1, 5),
+                (5, 1),
+                (2, 4),
+                (4, 2),
+            ] {
+                c_a[(i, j)] = 0.0;
+            }
+        }
+        c_a
+    }
+
+    /// ν̇ = M⁻¹ (τ − C(ν)ν − D(ν)ν − g(η)) for the external force `tau`.
+    #[inline]
+    #[must_use]
+    pub fn acceleration(&self, eta: &Eta, nu: &Nu, tau: &Tau) -> Nu {
+        self.M_inv * (tau - self.coriolis_force(nu) + self.damping_force(nu) - self.restoring(eta))
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    pub(crate) fn baseline() -> HullParams {
+        HullParams {
+            semi_major_m: 0.30,
+            semi_minor_m: 0.075,
+            mass_kg: 7.069,
+            cg_below_cb_m: 0.01,
+            pitch_yaw_inertia_factor: 1.3,
+            added_mass_factor: 1.0,
+            roll_added_inertia_ratio: 0.3,
+            surge_drag_coefficient: 0.15,
+            cross_flow_drag_coefficient: 0.7,
+            roll_damping_ratio: 0.3,
+            pitch_damping_ratio: 0.8,
+            added_mass_coriolis: AddedMassCoriolis::Full,
+        }
+    }
+
+    #[test]
+    fn lamb_k_factors_match_the_classic_table() {
+        // physics.md §3.3 table (4 decimals, so 1e-4 absolute).
+        for (ratio, k1, k2, kp) in [
+            (2.0, 0.2100, 0.7042, 0.2394),
+            (4.0, 0.0816, 0.8598, 0.6079),
+            (5.0, 0.0591, 0.8943, 0.6999),
+            (10.0, 0.0207, 0.9602, 0.8835),
+        ] {
+            let (a, b, c) = lamb_k_factors(1.0, 1.0 / ratio);
+            assert_relative_eq!(a, k1, epsilon = 1e-4);
+            assert_relative_eq!(b, k2, epsilon = 1e-4);
+            assert_relative_eq!(c, kp, epsilon = 1e-4);
+        }
+    }
+
+    #[test]
+    fn baseline_added_masses_match_physics_sheet() {
+        let h = Hull::build(
+            &baseline(),
+            &Environment {
+                water_density_kg_m3: 1000.0,
+            },
+            &[],
+            1.0,
+        )
+        .unwrap();
+        // physics.md §3.3: X_u̇ = −0.576 kg, Y_v̇ = −6.08 kg, N_ṙ = −0.0822 kg·m² (3 digits).
+        assert_relative_eq!(h.M_a[(0, 0)], 0.576, max_relative = 2e-3);
+        assert_relative_eq!(h.M_a[(1, 1)], 6.077, max_relative = 2e-3);
+        assert_relative_eq!(h.M_a[(5, 5)], 0.08219, max_relative = 2e-3);
+    }
+
+    #[test]
+    fn coriolis_matrix_is_skew_symmetric_with_no_power() {
+        let env = Environment {
+            water_density_kg_m3: 1000.0,
+        };
+        let tail = [Strip {
+            x_m: -0.4,
+            depth_m: 0.08,
+            length_m: 0.2,
+            cross_flow: true,
+        }];
+        for mode in [AddedMassCoriolis::Full, AddedMassCoriolis::MssReduced] {
+            let mut p = baseline();
+            p.added_mass_coriolis = mode;
+            let h = Hull::build(&p, &env, &tail, 1.0).unwrap();
+            for k in 0..50 {
+                let x = k as f64;
+                let nu = Nu::new(
+                    (0.3 * x).sin(),
+                    (1.1 * x).cos(),
+                    0.2 * (0.7 * x).sin(),
+                    (2.3 * x).cos(),
+                    (0.5 * x).sin(),
+                    (1.7 * x).cos(),
+                );
+                let c = h.coriolis_matrix(&nu);
+                // Round-off: entries O(10), products O(10): 1e-12 absolute.
+                assert_relative_eq!(c + c.transpose(), Matrix6::zeros(), epsilon = 1e-12);
+                assert_relative_eq!(nu.dot(&(c * nu)), 0.0, epsilon = 1e-12);
+                // The matrix-free product used on the hot path is the same C(ν)ν.
+                assert_relative_eq!(h.coriolis_force(&nu), c * nu, epsilon = 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn mass_matrix_is_symmetric_positive_definite() {
+        let env = Environment {
+            water_density_kg_m3: 1000.0,
+        };
+        let tail = [Strip {
+            x_m: -0.45,
+            depth_m: 0.1,
+            length_m: 0.3,
+            cross_flow: true,
+        }];
+        let h = Hull::build(&baseline(), &env, &tail, 1.0).unwrap();
+        assert_relative_eq!(h.M, h.M.transpose(), epsilon = 1e-15);
+        let eig = h.M.symmetric_eigenvalues();
+        assert!(eig.iter().all(|&e| e > 0.0), "eigenvalues {eig}");
+        // The aft appendage couples sway and yaw: Y_ṙ = N_v̇ < 0 in M_A convention here.
+        assert!(h.M_a[(1, 5)] < 0.0);
+    }
+
+    #[test]
+    fn damping_dissipates_and_restoring_is_zero_upright() {
+        let env = Environment {
+            water_density_kg_m3: 1000.0,
+        };
+        let h = Hull::build(&baseline(), &env, &[], 1.0).unwrap();
+        let nu = Nu::new(0.3, -0.1, 0.05, 0.2, -0.1, 0.4);
+        assert!(h.damping_force(&nu).dot(&nu) < 0.0);
+        let g = h.restoring(&Eta::zeros());
+        // Neutral buoyancy within the 3-digit mass: |W − B| ≈ 1e-3 N.
+        assert_relative_eq!(g, Tau::zeros(), epsilon = 2e-3);
+    }
+}

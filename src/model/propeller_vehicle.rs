@@ -1,0 +1,302 @@
+//! The propeller/rudder comparison vehicle (Seed §3; physics.md §5): a 540-class DC motor
+//! through an 11:1 gearbox turns a 40 mm 3-blade propeller; an HS-311 servo sets the rudder,
+//! which sits in the propeller slipstream; the supply is limited to 12 V.
+//!
+//! ```text
+//!   J_eq ω̇_m = K_t i − b ω_m − Q(n, V_a)/(N η_g),   i = (V − K_e ω_m)/R,  n = ω_m/(2πN)
+//!   X = (1 − t) T(n, V_a),  K = −Q (reaction torque),  V_a = (1 − w) u
+//! ```
+//!
+//! The hull is the same spheroid as the fish's, with no tail: the Seed's propeller vehicle has
+//! "no additional term for the drag of the moving tail and caudal fin".
+
+use std::path::PathBuf;
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{in_range, non_negative, positive, ParamError};
+use crate::math::{rk4_step, Nu, Tau};
+use crate::model::hull::{Environment, Hull, HullParams};
+use crate::model::motor::{self, DcMotorParams};
+use crate::model::propeller::PropellerTable;
+use crate::model::rudder::{self, RudderParams, StabiliserParams};
+use crate::model::servo::{Servo, ServoParams, ServoState};
+use crate::model::vehicle::{Channels, FastOut, Input, Vehicle};
+
+/// Gearbox, propeller and hull-interaction constants.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PropulsionParams {
+    /// Gear ratio N (Seed: 11).
+    pub gear_ratio: f64,
+    /// Gearbox efficiency η_g (–).
+    pub gear_efficiency: f64,
+    /// Propeller diameter D (m; Seed: 40 mm).
+    pub diameter_m: f64,
+    /// Propeller and shaft inertia at the propeller shaft (kg·m²).
+    pub propeller_inertia_kg_m2: f64,
+    /// Wake fraction w, V_a = (1 − w) u (–).
+    pub wake_fraction: f64,
+    /// Thrust deduction t, net thrust (1 − t) T (–).
+    pub thrust_deduction: f64,
+    /// Thrust/torque table (`j,kt,kq` or `rpm,thrust_n[,torque_n_m]`), relative to the vehicle
+    /// file.
+    pub table: PathBuf,
+    /// Torque per unit thrust (m), used only by a measured table without a torque column.
+    #[serde(default)]
+    pub torque_per_thrust_m: f64,
+}
+
+/// The drive limit: the "maximum input" of the Seed's manoeuvres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PropellerDrive {
+    /// Motor voltage at full throttle (V; Seed: 12 V battery).
+    pub max_motor_voltage_v: f64,
+}
+
+/// Everything that defines a propeller vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PropellerVehicleParams {
+    /// Water.
+    pub environment: Environment,
+    /// Hull.
+    pub hull: HullParams,
+    /// Propulsion motor (RE540/1; RS-540 proxy).
+    pub motor: DcMotorParams,
+    /// Gearbox and propeller.
+    pub propulsion: PropulsionParams,
+    /// Rudder.
+    pub rudder: RudderParams,
+    /// Fixed stabiliser fins.
+    pub stabiliser: StabiliserParams,
+    /// Rudder servo (HS-311).
+    pub rudder_servo: ServoParams,
+    /// Input limit.
+    pub drive: PropellerDrive,
+}
+
+/// Runtime propeller vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PropellerVehicle {
+    /// Parameters as loaded.
+    pub p: PropellerVehicleParams,
+    /// Hull.
+    pub hull: Hull,
+    /// Propeller characteristic.
+    pub table: PropellerTable,
+    /// Rudder servo.
+    pub rudder_servo: Servo,
+    inertia_motor_kg_m2: f64,
+    max_rudder_rad: f64,
+    stall_rad: f64,
+    stabiliser_stall_rad: f64,
+}
+
+/// Fast state: motor speed and rudder servo.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PropellerFast {
+    /// Motor shaft speed ω_m (rad/s).
+    pub motor_speed_rad_s: f64,
+    /// Motor current at the end of the last sub-step (A).
+    pub current_a: f64,
+    /// Rudder servo.
+    pub rudder: ServoState,
+}
+
+impl PropellerVehicleParams {
+    /// Validates everything and builds the runtime vehicle with an already loaded `table`.
+    ///
+    /// # Errors
+    /// The first failing rule, by key path.
+    pub fn build(&self, table: PropellerTable) -> Result<PropellerVehicle, ParamError> {
+        self.hull.validate()?;
+        self.motor.validate("motor")?;
+        let pp = &self.propulsion;
+        positive("propulsion.gear_ratio", pp.gear_ratio)?;
+        in_range("propulsion.gear_efficiency", pp.gear_efficiency, 0.05, 1.0)?;
+        positive("propulsion.diameter_m", pp.diameter_m)?;
+        in_range(
+            "propulsion.diameter_m",
+            pp.diameter_m,
+            0.0,
+            2.0 * self.hull.semi_minor_m * 2.0,
+        )?;
+        non_negative(
+            "propulsion.propeller_inertia_kg_m2",
+            pp.propeller_inertia_kg_m2,
+        )?;
+        in_range("propulsion.wake_fraction", pp.wake_fraction, 0.0, 0.9)?;
+        in_range("propulsion.thrust_deduction", pp.thrust_deduction, 0.0, 0.9)?;
+        if !table.has_torque() {
+            positive("propulsion.torque_per_thrust_m", pp.torque_per_thrust_m)?;
+        }
+        self.rudder.validate()?;
+        self.stabiliser.validate()?;
+        self.rudder_servo.validate("rudder_servo")?;
+        in_range(
+            "drive.max_motor_voltage_v",
+            self.drive.max_motor_voltage_v,
+            0.0,
+            60.0,
+        )?;
+        let hull = Hull::build(&self.hull, &self.environment, &[], 1.0)?;
+        Ok(PropellerVehicle {
+            p: self.clone(),
+            hull,
+            table,
+            rudder_servo: self.rudder_servo.build(),
+            inertia_motor_kg_m2: self.motor.rotor_inertia_kg_m2
+                + pp.propeller_inertia_kg_m2 / (pp.gear_ratio * pp.gear_ratio),
+            max_rudder_rad: self.rudder.max_deflection_deg.to_radians(),
+            stall_rad: self.rudder.stall_angle_deg.to_radians(),
+            stabiliser_stall_rad: self.stabiliser.stall_angle_deg.to_radians(),
+        })
+    }
+}
+
+impl PropellerVehicle {
+    /// Propeller thrust and torque (N, N·m) at motor speed ω_m and surge speed u.
+    #[inline]
+    #[must_use]
+    pub fn thrust_torque(&self, motor_speed_rad_s: f64, u_m_s: f64) -> (f64, f64) {
+        let pp = &self.p.propulsion;
+        let n = motor_speed_rad_s / (2.0 * std::f64::consts::PI * pp.gear_ratio);
+        self.table.thrust_torque(
+            n,
+            (1.0 - pp.wake_fraction) * u_m_s,
+            pp.diameter_m,
+            self.p.environment.water_density_kg_m3,
+            pp.torque_per_thrust_m,
+        )
+    }
+
+    fn rudder_command_rad(&self, input: &Input) -> f64 {
+        input
+            .servo_rad
+            .unwrap_or(input.steer.clamp(-1.0, 1.0) * self.max_rudder_rad)
+    }
+}
+
+impl Vehicle for PropellerVehicle {
+    type Fast = PropellerFast;
+
+    fn hull(&self) -> &Hull {
+        &self.hull
+    }
+
+    #[inline]
+    fn fast_step(
+        &self,
+        x: &mut PropellerFast,
+        input: &Input,
+        _t_s: f64,
+        nu: &Nu,
+        dt_s: f64,
+    ) -> FastOut {
+        let volts = input.throttle.clamp(0.0, 1.0) * self.p.drive.max_motor_voltage_v;
+        let pp = &self.p.propulsion;
+        let load_factor = 1.0 / (pp.gear_ratio * pp.gear_efficiency);
+        let w = SVector::<f64, 1>::new(x.motor_speed_rad_s);
+        let w = rk4_step(&w, dt_s, |s| {
+            let i = motor::quasi_static_current_a(&self.p.motor, volts, s[0]);
+            let (_, q) = self.thrust_torque(s[0], nu[0]);
+            SVector::<f64, 1>::new(motor::speed_rate_rad_s2(
+                &self.p.motor,
+                self.inertia_motor_kg_m2,
+                i,
+                s[0],
+                q * load_factor,
+            ))
+        });
+        x.motor_speed_rad_s = w[0];
+        x.current_a = motor::quasi_static_current_a(&self.p.motor, volts, w[0]);
+        let (thrust, torque) = self.thrust_torque(w[0], nu[0]);
+        let s = self
+            .rudder_servo
+            .step(&mut x.rudder, self.rudder_command_rad(input), 0.0, dt_s);
+        let delta = x
+            .rudder
+            .angle_rad
+            .clamp(-self.max_rudder_rad, self.max_rudder_rad);
+        FastOut {
+            tau: Tau::new(
+                (1.0 - pp.thrust_deduction) * thrust,
+                0.0,
+                0.0,
+                -torque,
+                0.0,
+                0.0,
+            ),
+            aux: [thrust, delta],
+            power_w: volts * x.current_a + s.voltage_v * s.current_a,
+        }
+    }
+
+    #[inline]
+    fn tau(&self, nu: &Nu, avg: &FastOut) -> Tau {
+        let pp = &self.p.propulsion;
+        let rho = self.p.environment.water_density_kg_m3;
+        let va = (1.0 - pp.wake_fraction) * nu[0];
+        let vs = rudder::slipstream_speed_m_s(va, avg.aux[0], pp.diameter_m, rho);
+        let f = rudder::rudder_force(
+            &self.p.rudder,
+            rho,
+            self.stall_rad,
+            avg.aux[1],
+            vs,
+            nu[1] + self.p.rudder.x_m * nu[5],
+        );
+        let st = &self.p.stabiliser;
+        let g = rudder::lifting_surface_force(
+            st.area_m2,
+            st.aspect_ratio,
+            st.x_m,
+            self.p.rudder.zero_lift_drag_coefficient,
+            self.p.rudder.oswald_efficiency,
+            rho,
+            self.stabiliser_stall_rad,
+            0.0,
+            nu[0],
+            nu[1] + st.x_m * nu[5],
+        );
+        // The horizontal pair of the cruciform stabiliser, in the vertical plane.
+        let h = rudder::lifting_surface_force(
+            st.area_m2,
+            st.aspect_ratio,
+            st.x_m,
+            self.p.rudder.zero_lift_drag_coefficient,
+            self.p.rudder.oswald_efficiency,
+            rho,
+            self.stabiliser_stall_rad,
+            0.0,
+            nu[0],
+            nu[2] - st.x_m * nu[4],
+        );
+        let mut t = avg.tau;
+        t[0] += f[0] + g[0] + h[0];
+        t[1] += f[1] + g[1];
+        t[2] += h[1];
+        t[4] -= st.x_m * h[1];
+        t[5] += f[2] + g[2];
+        t
+    }
+
+    fn channels(&self, x: &PropellerFast, input: &Input, _t_s: f64) -> Channels {
+        Channels {
+            servo_cmd_rad: self
+                .rudder_servo
+                .clip_command(self.rudder_command_rad(input)),
+            servo_rad: x.rudder.angle_rad,
+            tip_y_m: 0.0,
+            fin_angle_rad: x
+                .rudder
+                .angle_rad
+                .clamp(-self.max_rudder_rad, self.max_rudder_rad),
+            current_a: x.current_a,
+            motor_speed_rad_s: x.motor_speed_rad_s,
+        }
+    }
+}

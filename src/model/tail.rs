@@ -1,0 +1,232 @@
+//! Tail kinematics: n revolute joints plus a rigid caudal fin, Denavit–Hartenberg forward
+//! kinematics (Seed §2.1.3 after Craig 1989 and Niku 2001; physics.md §2.3).
+//!
+//! All joint axes are parallel (body z). Standard D-H parameters per link i: θ_i variable,
+//! d_i = 0, a_i = l_i, α_i = 0; the fin is an (n+1)-th rigid link with a = c_f, θ = 0:
+//!
+//! ```text
+//!   A_i = RotZ(θ_i) · TransX(l_i),   T = A₁ ⋯ A_n · A_fin
+//! ```
+//!
+//! The D-H base frame sits on joint 1 at the stern of the hull (body x = −a), x₀ pointing aft,
+//! y₀ = body +y (starboard), z₀ up. With the cumulative angles ϕ_k = Σ_{i≤k} θ_i the closed
+//! form is x_tip = Σ l_k cos ϕ_k + c_f cos ϕ_n, y_tip = Σ l_k sin ϕ_k + c_f sin ϕ_n and the fin
+//! angle to the centreline is ϕ_n = Θ. The tendon spreads the bend uniformly (θ_i = Θ/n, see
+//! `tendon.rs`), which the fast path [`uniform_bend_tip`] exploits; [`dh_forward`] is the
+//! general matrix product, used to check it.
+
+use nalgebra::Matrix4;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check, in_range, positive, ParamError};
+
+/// Tail and caudal-fin geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TailParams {
+    /// Number of revolute joints n (Seed: 10).
+    pub joints: usize,
+    /// Length l of each link (m).
+    pub link_length_m: f64,
+    /// Caudal-fin chord c_f, hinge to trailing edge (m).
+    pub fin_chord_m: f64,
+    /// Caudal-fin trailing-edge span (depth) s (m).
+    pub fin_span_m: f64,
+    /// Caudal-fin planform area A_fin (m²), for the fin drag term.
+    pub fin_area_m2: f64,
+    /// Depth of the tail section at joint 1 (m), for added mass and cross-flow drag.
+    pub root_depth_m: f64,
+    /// Depth of the tail section at the last joint, the peduncle (m).
+    pub peduncle_depth_m: f64,
+}
+
+impl TailParams {
+    /// Checks the geometry; `hull_length_m` is 2a (the fin span may not exceed the body).
+    pub fn validate(&self, prefix: &str, hull_length_m: f64) -> Result<(), ParamError> {
+        check(
+            (1..=64).contains(&self.joints),
+            &format!("{prefix}.joints"),
+            self.joints as f64,
+            "must be between 1 and 64",
+        )?;
+        positive(&format!("{prefix}.link_length_m"), self.link_length_m)?;
+        positive(&format!("{prefix}.fin_chord_m"), self.fin_chord_m)?;
+        positive(&format!("{prefix}.fin_span_m"), self.fin_span_m)?;
+        check(
+            self.fin_span_m < hull_length_m,
+            &format!("{prefix}.fin_span_m"),
+            self.fin_span_m,
+            &format!("must be smaller than the hull length 2a = {hull_length_m} m"),
+        )?;
+        in_range(
+            &format!("{prefix}.fin_area_m2"),
+            self.fin_area_m2,
+            f64::MIN_POSITIVE,
+            self.fin_span_m * self.fin_chord_m,
+        )?;
+        positive(&format!("{prefix}.root_depth_m"), self.root_depth_m)?;
+        positive(&format!("{prefix}.peduncle_depth_m"), self.peduncle_depth_m)
+    }
+
+    /// Length of the jointed section, n·l (m).
+    #[must_use]
+    pub fn jointed_length_m(&self) -> f64 {
+        self.joints as f64 * self.link_length_m
+    }
+}
+
+/// Trailing-edge kinematics in body axes, relative to the hull.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TipKinematics {
+    /// Body x of the trailing edge (m, from the CO; negative: aft).
+    pub x_m: f64,
+    /// Body y of the trailing edge (m): the fin-tip lateral amplitude.
+    pub y_m: f64,
+    /// Fin angle ϕ_n to the centreline (rad), positive with the fin pointing to starboard.
+    pub angle_rad: f64,
+    /// Body-x velocity of the trailing edge relative to the hull (m/s).
+    pub vx_m_s: f64,
+    /// Body-y velocity of the trailing edge relative to the hull (m/s).
+    pub vy_m_s: f64,
+    /// Fin angular rate ϕ̇_n (rad/s).
+    pub angle_rate_rad_s: f64,
+}
+
+/// One D-H link transform A = RotZ(θ)·TransZ(d)·TransX(a)·RotX(α) (Craig 1989, standard form).
+#[must_use]
+pub fn dh_matrix(theta_rad: f64, d_m: f64, a_m: f64, alpha_rad: f64) -> Matrix4<f64> {
+    let (st, ct) = theta_rad.sin_cos();
+    let (sa, ca) = alpha_rad.sin_cos();
+    Matrix4::new(
+        ct,
+        -st * ca,
+        st * sa,
+        a_m * ct, //
+        st,
+        ct * ca,
+        -ct * sa,
+        a_m * st, //
+        0.0,
+        sa,
+        ca,
+        d_m, //
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    )
+}
+
+/// General D-H forward kinematics of the tail for arbitrary joint angles: returns the tip
+/// (x₀, y₀) in the base frame and the fin angle.
+#[must_use]
+pub fn dh_forward(
+    joint_angles_rad: &[f64],
+    link_length_m: f64,
+    fin_chord_m: f64,
+) -> (f64, f64, f64) {
+    let mut t = Matrix4::identity();
+    for &th in joint_angles_rad {
+        t *= dh_matrix(th, 0.0, link_length_m, 0.0);
+    }
+    t *= dh_matrix(0.0, 0.0, fin_chord_m, 0.0);
+    (t[(0, 3)], t[(1, 3)], t[(1, 0)].atan2(t[(0, 0)]))
+}
+
+/// Trailing-edge kinematics for a uniform bend Θ (θ_i = Θ/n) and bend rate Θ̇, in body axes
+/// with joint 1 at body x = `root_x_m`. Closed form of [`dh_forward`] differentiated
+/// analytically; one `sin_cos` and n complex rotations, no allocation.
+#[inline]
+#[must_use]
+pub fn uniform_bend_tip(
+    p: &TailParams,
+    root_x_m: f64,
+    bend_rad: f64,
+    bend_rate_rad_s: f64,
+) -> TipKinematics {
+    let n = p.joints as f64;
+    let (sd, cd) = (bend_rad / n).sin_cos();
+    let (mut c, mut s) = (1.0f64, 0.0f64);
+    let (mut x0, mut y0, mut dx0, mut dy0) = (0.0, 0.0, 0.0, 0.0);
+    for k in 1..=p.joints {
+        let cn = c * cd - s * sd;
+        s = s * cd + c * sd;
+        c = cn;
+        let rate = p.link_length_m * (k as f64 / n) * bend_rate_rad_s;
+        x0 += p.link_length_m * c;
+        y0 += p.link_length_m * s;
+        dx0 -= rate * s;
+        dy0 += rate * c;
+    }
+    x0 += p.fin_chord_m * c;
+    y0 += p.fin_chord_m * s;
+    dx0 -= p.fin_chord_m * bend_rate_rad_s * s;
+    dy0 += p.fin_chord_m * bend_rate_rad_s * c;
+    TipKinematics {
+        x_m: root_x_m - x0,
+        y_m: y0,
+        angle_rad: bend_rad,
+        vx_m_s: -dx0,
+        vy_m_s: dy0,
+        angle_rate_rad_s: bend_rate_rad_s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    pub(crate) fn baseline() -> TailParams {
+        TailParams {
+            joints: 10,
+            link_length_m: 0.025,
+            fin_chord_m: 0.08,
+            fin_span_m: 0.12,
+            fin_area_m2: 0.006,
+            root_depth_m: 0.08,
+            peduncle_depth_m: 0.04,
+        }
+    }
+
+    #[test]
+    fn closed_form_equals_the_denavit_hartenberg_product() {
+        let p = baseline();
+        let bend = 0.566;
+        let (x0, y0, ang) = dh_forward(&[bend / 10.0; 10], p.link_length_m, p.fin_chord_m);
+        let tip = uniform_bend_tip(&p, -0.3, bend, 0.0);
+        // Same arithmetic in a different order: round-off only.
+        assert_relative_eq!(tip.x_m, -0.3 - x0, epsilon = 1e-14);
+        assert_relative_eq!(tip.y_m, y0, epsilon = 1e-14);
+        assert_relative_eq!(tip.angle_rad, ang, epsilon = 1e-14);
+    }
+
+    #[test]
+    fn straight_tail_lies_on_the_centreline() {
+        let p = baseline();
+        let tip = uniform_bend_tip(&p, -0.3, 0.0, 0.0);
+        assert_relative_eq!(tip.x_m, -0.3 - 0.25 - 0.08, epsilon = 1e-15);
+        assert_relative_eq!(tip.y_m, 0.0, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn baseline_tip_amplitude_matches_physics_sheet() {
+        // physics.md §1.2: Θ_max = 32° gives a tip amplitude of ≈ 0.118 m.
+        let tip = uniform_bend_tip(&baseline(), -0.3, 0.566, 0.0);
+        assert_relative_eq!(tip.y_m, 0.118, max_relative = 5e-3);
+    }
+
+    #[test]
+    fn tip_velocity_is_the_time_derivative_of_the_position() {
+        // Θ(t) = 0.5 sin(2πt); central difference, h = 1e-6 s: error ≈ 1e-10 relative.
+        let p = baseline();
+        let bend = |t: f64| 0.5 * (2.0 * std::f64::consts::PI * t).sin();
+        let (t, h) = (0.13, 1e-6);
+        let rate = 0.5 * 2.0 * std::f64::consts::PI * (2.0 * std::f64::consts::PI * t).cos();
+        let tip = uniform_bend_tip(&p, -0.3, bend(t), rate);
+        let a = uniform_bend_tip(&p, -0.3, bend(t + h), 0.0);
+        let b = uniform_bend_tip(&p, -0.3, bend(t - h), 0.0);
+        assert_relative_eq!(tip.vx_m_s, (a.x_m - b.x_m) / (2.0 * h), max_relative = 1e-6);
+        assert_relative_eq!(tip.vy_m_s, (a.y_m - b.y_m) / (2.0 * h), max_relative = 1e-6);
+    }
+}

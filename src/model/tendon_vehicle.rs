@@ -1,0 +1,299 @@
+//! The tendon-drive RoboSalmon (Seed §2): servo → tendon → D-H tail → Lighthill force → hull.
+//!
+//! Turning is by offsetting the centreline of the tail beat (Seed §2.1.4, Fig. 6): the servo
+//! command is φ(t) = φ₀ + φ_a sin(2πft) with φ₀ = steer × `max_offset_deg`. The offset and the
+//! amplitude share the servo's travel, so the amplitude is reduced to φ_a = min(`amplitude_deg`,
+//! travel − |φ₀|) and the stroke stays symmetric about the offset centreline (physics.md §2.2).
+//! The force is the instantaneous Lighthill force of the oscillating, offset tail, so the
+//! thrust acting "along the altered centreline" emerges rather than being imposed (§2.5).
+//!
+//! The trailing-edge velocity includes the vehicle's own motion,
+//! V = (u − r y_te + ẋ_rel, v + r x_te + ẏ_rel), and the force acts at the trailing edge
+//! (yaw moment N = x_te F_y − y_te F_x). The servo is loaded by the moment of that force about
+//! joint 1, carried by whichever tendon is taut (`tendon.rs`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{in_range, positive, ParamError};
+use crate::math::{Nu, Tau};
+use crate::model::hull::{Environment, Hull, HullParams, Strip};
+use crate::model::lighthill;
+use crate::model::servo::{Servo, ServoParams, ServoState};
+use crate::model::tail::{self, TailParams};
+use crate::model::tendon::{self, TendonParams};
+use crate::model::vehicle::{Channels, FastOut, Input, Vehicle};
+
+/// Lighthill thrust and fin-drag constants.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FinThrustParams {
+    /// Shape factor β of the trailing-edge virtual mass m = β(π/4)ρs² (–).
+    pub lighthill_beta: f64,
+    /// "Wedge" drag coefficient of the caudal fin on its projected area A_fin |sin ϕ| (–).
+    pub fin_drag_coefficient: f64,
+    /// Factor on the strip added mass (π/4)ρh² of the tail and fin (–).
+    pub tail_added_mass_factor: f64,
+}
+
+/// The drive limits: the "maximum input" of the Seed's manoeuvres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TendonDrive {
+    /// Tail-beat frequency at full throttle (Hz; Seed: ≈ 1 Hz).
+    pub max_tail_freq_hz: f64,
+    /// Servo-arm amplitude of the tail beat (degrees; Seed: ±45°).
+    pub amplitude_deg: f64,
+    /// Servo-arm centreline offset at full steer (degrees).
+    pub max_offset_deg: f64,
+}
+
+/// Everything that defines a tendon-drive vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TendonVehicleParams {
+    /// Water.
+    pub environment: Environment,
+    /// Hull.
+    pub hull: HullParams,
+    /// Tail servo (HS-5645MG).
+    pub servo: ServoParams,
+    /// Tendon geometry.
+    pub tendon: TendonParams,
+    /// Tail and fin geometry.
+    pub tail: TailParams,
+    /// Thrust and fin drag.
+    pub thrust: FinThrustParams,
+    /// Input limits.
+    pub drive: TendonDrive,
+}
+
+/// Runtime tendon-drive vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TendonVehicle {
+    /// Parameters as loaded.
+    pub p: TendonVehicleParams,
+    /// Hull with the tail's added mass and cross-flow strips.
+    pub hull: Hull,
+    /// Tail servo.
+    pub servo: Servo,
+    /// Body x of joint 1 (m): the stern of the hull.
+    pub root_x_m: f64,
+    /// Trailing-edge virtual mass per length (kg/m).
+    pub virtual_mass_kg_per_m: f64,
+    /// ½ ρ C_D,fin A_fin (kg/m).
+    pub fin_drag_kg_per_m: f64,
+    amplitude_rad: f64,
+    max_offset_rad: f64,
+}
+
+/// Strips of the tail (one per link, depth tapering root → peduncle) and of the fin (depth
+/// tapering peduncle → span), on the straight tail. All carry added mass; only the jointed
+/// section carries cross-flow drag: the fin's lateral load is already the Lighthill reactive
+/// force, which sees the vehicle's sway and yaw through the trailing-edge velocity.
+#[must_use]
+pub fn tail_strips(t: &TailParams, root_x_m: f64) -> Vec<Strip> {
+    let mut s = Vec::with_capacity(t.joints + 4);
+    let n = t.joints as f64;
+    for k in 0..t.joints {
+        let f = (k as f64 + 0.5) / n;
+        s.push(Strip {
+            x_m: root_x_m - (k as f64 + 0.5) * t.link_length_m,
+            depth_m: t.root_depth_m + f * (t.peduncle_depth_m - t.root_depth_m),
+            length_m: t.link_length_m,
+            cross_flow: true,
+        });
+    }
+    let x_hinge = root_x_m - t.jointed_length_m();
+    let dc = t.fin_chord_m / 4.0;
+    for k in 0..4 {
+        let f = (k as f64 + 0.5) / 4.0;
+        s.push(Strip {
+            x_m: x_hinge - (k as f64 + 0.5) * dc,
+            depth_m: t.peduncle_depth_m + f * (t.fin_span_m - t.peduncle_depth_m),
+            length_m: dc,
+            cross_flow: false,
+        });
+    }
+    s
+}
+
+impl TendonVehicleParams {
+    /// Validates everything and builds the runtime vehicle (degrees → radians here, once).
+    ///
+    /// # Errors
+    /// The first failing rule, by key path.
+    pub fn build(&self) -> Result<TendonVehicle, ParamError> {
+        self.hull.validate()?;
+        self.servo.validate("servo")?;
+        self.tendon.validate("tendon")?;
+        self.tail.validate("tail", 2.0 * self.hull.semi_major_m)?;
+        in_range(
+            "thrust.lighthill_beta",
+            self.thrust.lighthill_beta,
+            0.0,
+            2.0,
+        )?;
+        in_range(
+            "thrust.fin_drag_coefficient",
+            self.thrust.fin_drag_coefficient,
+            0.0,
+            5.0,
+        )?;
+        in_range(
+            "thrust.tail_added_mass_factor",
+            self.thrust.tail_added_mass_factor,
+            0.0,
+            3.0,
+        )?;
+        positive("drive.max_tail_freq_hz", self.drive.max_tail_freq_hz)?;
+        in_range(
+            "drive.max_tail_freq_hz",
+            self.drive.max_tail_freq_hz,
+            0.0,
+            20.0,
+        )?;
+        in_range(
+            "drive.amplitude_deg",
+            self.drive.amplitude_deg,
+            0.0,
+            self.servo.travel_limit_deg,
+        )?;
+        in_range(
+            "drive.max_offset_deg",
+            self.drive.max_offset_deg,
+            0.0,
+            self.servo.travel_limit_deg,
+        )?;
+        let root_x_m = -self.hull.semi_major_m;
+        let strips = tail_strips(&self.tail, root_x_m);
+        let hull = Hull::build(
+            &self.hull,
+            &self.environment,
+            &strips,
+            self.thrust.tail_added_mass_factor,
+        )?;
+        let rho = self.environment.water_density_kg_m3;
+        Ok(TendonVehicle {
+            p: self.clone(),
+            hull,
+            servo: self.servo.build(),
+            root_x_m,
+            virtual_mass_kg_per_m: lighthill::virtual_mass_kg_per_m(
+                rho,
+                self.tail.fin_span_m,
+                self.thrust.lighthill_beta,
+            ),
+            fin_drag_kg_per_m: 0.5 * rho * self.thrust.fin_drag_coefficient * self.tail.fin_area_m2,
+            amplitude_rad: self.drive.amplitude_deg.to_radians(),
+            max_offset_rad: self.drive.max_offset_deg.to_radians(),
+        })
+    }
+}
+
+/// Tail state derived from the servo: bend and trailing-edge kinematics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TailState {
+    /// Total bend Θ (rad).
+    pub bend_rad: f64,
+    /// Trailing-edge kinematics.
+    pub tip: tail::TipKinematics,
+}
+
+impl TendonVehicle {
+    /// Servo-arm command of the tail-beat pattern at time `t_s` (rad).
+    #[must_use]
+    pub fn servo_command_rad(&self, input: &Input, t_s: f64) -> f64 {
+        if let Some(a) = input.servo_rad {
+            return a;
+        }
+        let offset = input.steer.clamp(-1.0, 1.0) * self.max_offset_rad;
+        let amp = self
+            .amplitude_rad
+            .min(self.servo.travel_limit_rad - offset.abs())
+            .max(0.0);
+        let f = input.throttle.clamp(0.0, 1.0) * self.p.drive.max_tail_freq_hz;
+        offset + amp * (2.0 * std::f64::consts::PI * f * t_s).sin()
+    }
+
+    /// Tail kinematics for servo state `s`.
+    #[inline]
+    #[must_use]
+    pub fn tail_state(&self, s: &ServoState) -> TailState {
+        let (r, b, n) = (
+            self.p.tendon.arm_radius_m,
+            self.p.tendon.offset_m,
+            self.p.tail.joints,
+        );
+        let phi = s.angle_rad;
+        let bend = tendon::total_bend_rad(tendon::displacement_m(r, phi), b, n);
+        let rate =
+            tendon::bend_per_arm_angle(r, b, phi, bend, n) * self.servo.output_speed_rad_s(s);
+        TailState {
+            bend_rad: bend,
+            tip: tail::uniform_bend_tip(&self.p.tail, self.root_x_m, bend, rate),
+        }
+    }
+}
+
+impl Vehicle for TendonVehicle {
+    type Fast = ServoState;
+
+    fn hull(&self) -> &Hull {
+        &self.hull
+    }
+
+    #[inline]
+    fn fast_step(
+        &self,
+        x: &mut ServoState,
+        input: &Input,
+        t_s: f64,
+        nu: &Nu,
+        dt_s: f64,
+    ) -> FastOut {
+        let ts = self.tail_state(x);
+        let tip = ts.tip;
+        let (u, v, r) = (nu[0], nu[1], nu[5]);
+        let vx = u - r * tip.y_m + tip.vx_m_s;
+        let vy = v + r * tip.x_m + tip.vy_m_s;
+        let f = lighthill::reactive_force_n(self.virtual_mass_kg_per_m, vx, vy, tip.angle_rad);
+        // Moment of the fin force about joint 1, held by the taut tendon.
+        let m1 = (tip.x_m - self.root_x_m) * f[1] - tip.y_m * f[0];
+        let (port, stbd) =
+            tendon::tensions_n(m1, self.p.tendon.offset_m, ts.bend_rad, self.p.tail.joints);
+        let load =
+            tendon::servo_load_torque_n_m(self.p.tendon.arm_radius_m, x.angle_rad, port, stbd);
+        let cmd = self.servo_command_rad(input, t_s);
+        let e = self.servo.step(x, cmd, load, dt_s);
+        FastOut {
+            tau: Tau::new(f[0], f[1], 0.0, 0.0, 0.0, tip.x_m * f[1] - tip.y_m * f[0]),
+            aux: [tip.angle_rad.sin().abs(), 0.0],
+            power_w: e.voltage_v * e.current_a,
+        }
+    }
+
+    #[inline]
+    fn tau(&self, nu: &Nu, avg: &FastOut) -> Tau {
+        let u = nu[0];
+        let mut t = avg.tau;
+        t[0] -= self.fin_drag_kg_per_m * avg.aux[0] * u.abs() * u;
+        t
+    }
+
+    fn oscillation_period_s(&self, throttle: f64) -> Option<f64> {
+        let f = throttle.clamp(0.0, 1.0) * self.p.drive.max_tail_freq_hz;
+        (f > 0.0).then(|| 1.0 / f)
+    }
+
+    fn channels(&self, x: &ServoState, input: &Input, t_s: f64) -> Channels {
+        let ts = self.tail_state(x);
+        Channels {
+            servo_cmd_rad: self.servo.clip_command(self.servo_command_rad(input, t_s)),
+            servo_rad: x.angle_rad,
+            tip_y_m: ts.tip.y_m,
+            fin_angle_rad: ts.tip.angle_rad,
+            current_a: x.current_a,
+            motor_speed_rad_s: x.motor_speed_rad_s,
+        }
+    }
+}

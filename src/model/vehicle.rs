@@ -1,0 +1,94 @@
+//! What the multirate loop needs from a vehicle: a hull plus a propulsor with its own fast
+//! state ([`Vehicle`]), the demand it takes ([`Input`]) and what it hands back ([`FastOut`],
+//! [`Channels`]). The two implementations are [`crate::model::tendon_vehicle::TendonVehicle`]
+//! and [`crate::model::propeller_vehicle::PropellerVehicle`]: static dispatch, no trait objects
+//! on the hot path (house style R4).
+
+use crate::math::{Nu, Tau};
+use crate::model::hull::Hull;
+
+/// Actuator demand, common to both vehicles and expressed against each vehicle's limits.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Input {
+    /// Propulsion demand in [0, 1]: tail-beat frequency (tendon) or motor voltage (propeller)
+    /// as a fraction of the vehicle's maximum.
+    pub throttle: f64,
+    /// Steering demand in [−1, 1] of the maximum tail offset or rudder angle; positive turns
+    /// to starboard.
+    pub steer: f64,
+    /// Direct servo angle command (rad), bypassing the pattern generator: the servo step test.
+    pub servo_rad: Option<f64>,
+}
+
+/// What one fast sub-step hands to the vehicle loop (averaged over the outer step).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FastOut {
+    /// Propulsor generalised force applied directly (N, N·m).
+    pub tau: Tau,
+    /// Vehicle-specific averaged inputs of [`Vehicle::tau`] (fin |sin ϕ|; thrust, rudder).
+    pub aux: [f64; 2],
+    /// Electrical power drawn from the supply (W).
+    pub power_w: f64,
+}
+
+impl FastOut {
+    /// Adds a sub-step output (for the outer-step mean).
+    #[inline]
+    pub fn accumulate(&mut self, o: &FastOut) {
+        self.tau += o.tau;
+        self.aux[0] += o.aux[0];
+        self.aux[1] += o.aux[1];
+        self.power_w += o.power_w;
+    }
+    /// Scales every field.
+    #[inline]
+    pub fn scale(&mut self, f: f64) {
+        self.tau *= f;
+        self.aux[0] *= f;
+        self.aux[1] *= f;
+        self.power_w *= f;
+    }
+}
+
+/// Instantaneous actuator channels, sampled at the end of each vehicle step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Channels {
+    /// Servo command after clipping (rad): tail servo or rudder servo.
+    pub servo_cmd_rad: f64,
+    /// Servo output angle (rad).
+    pub servo_rad: f64,
+    /// Fin-tip lateral position (m); 0 for the propeller vehicle.
+    pub tip_y_m: f64,
+    /// Fin angle (rad) or rudder deflection (rad).
+    pub fin_angle_rad: f64,
+    /// Main motor current (A).
+    pub current_a: f64,
+    /// Main motor or servo shaft speed (rad/s).
+    pub motor_speed_rad_s: f64,
+}
+
+/// A vehicle the multirate loop can integrate: a hull plus a propulsor with its own fast state.
+pub trait Vehicle: Sync {
+    /// Actuator state of the fast loop.
+    type Fast: Copy + Default;
+    /// The hull.
+    fn hull(&self) -> &Hull;
+    /// One fast sub-step from time `t_s`, with ν held.
+    fn fast_step(&self, x: &mut Self::Fast, input: &Input, t_s: f64, nu: &Nu, dt_s: f64)
+        -> FastOut;
+    /// External generalised force for the hull given ν (evaluated at every RK4 stage) and the
+    /// averaged fast output.
+    fn tau(&self, nu: &Nu, avg: &FastOut) -> Tau;
+    /// Actuator channels for the record.
+    fn channels(&self, x: &Self::Fast, input: &Input, t_s: f64) -> Channels;
+    /// Period of the propulsor's own oscillation at `throttle` (s): the tail beat. `None` for a
+    /// propulsor that does not oscillate. Manoeuvre metrics average over whole periods.
+    fn oscillation_period_s(&self, throttle: f64) -> Option<f64> {
+        let _ = throttle;
+        None
+    }
+    /// Vehicle mass (kg), for the cost of transport.
+    fn mass_kg(&self) -> f64 {
+        self.hull().p.mass_kg
+    }
+}

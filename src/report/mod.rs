@@ -1,0 +1,236 @@
+//! Output of a simulation run: `metrics.json`, the trajectory as CSV and Parquet, and the
+//! Seed's figures as PNG and SVG. Everything is written into a temporary sibling folder and
+//! renamed into place at the end, so a failure leaves no half-written output.
+
+pub mod plots;
+pub mod table;
+
+use std::path::{Path, PathBuf};
+
+use crate::config::{VehicleConfig, MODEL_VERSION};
+use crate::maneuver::{Maneuver, Metrics};
+use crate::sim::Trajectory;
+use plots::{render, Figure, Series};
+
+/// Errors while writing a report.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReportError {
+    /// A file or folder could not be written.
+    #[error("{path}: {message}")]
+    Write {
+        /// The path.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+fn werr(path: &Path, e: impl std::fmt::Display) -> ReportError {
+    ReportError::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// The `metrics.json` document.
+#[must_use]
+pub fn metrics_json(cfg: &VehicleConfig, which: Maneuver, metrics: &Metrics) -> serde_json::Value {
+    let m: serde_json::Map<String, serde_json::Value> = metrics
+        .list()
+        .into_iter()
+        .map(|(k, v)| {
+            (
+                k.to_string(),
+                if v.is_finite() {
+                    serde_json::json!(v)
+                } else {
+                    serde_json::Value::Null
+                },
+            )
+        })
+        .collect();
+    serde_json::json!({
+        "vehicle": cfg.name,
+        "vehicle_file": cfg.path.display().to_string(),
+        "maneuver": which.name(),
+        "model_version": MODEL_VERSION,
+        "dt_fast_s": cfg.sim.dt_fast_s,
+        "dt_vehicle_s": cfg.sim.dt_vehicle_s,
+        "metrics": m,
+    })
+}
+
+/// The Seed's figures for one run.
+fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(), String> {
+    let cols = table::trajectory_columns(traj);
+    let get = |n: &str| {
+        cols.iter()
+            .find(|c| c.0 == n)
+            .map(|c| c.1.clone())
+            .unwrap_or_default()
+    };
+    let t = get("t_s");
+    let deg = |v: Vec<f64>| v.into_iter().map(f64::to_degrees).collect::<Vec<f64>>();
+    let (cmd, servo) = (deg(get("servo_cmd_rad")), deg(get("servo_rad")));
+    render(
+        &Figure {
+            title: "Servo angle",
+            x_label: "time (s)",
+            y_label: "servo angle (deg)",
+            series: vec![
+                Series {
+                    label: "command",
+                    x: &t,
+                    y: &cmd,
+                    dashed: true,
+                },
+                Series {
+                    label: "output",
+                    x: &t,
+                    y: &servo,
+                    dashed: false,
+                },
+            ],
+            equal_aspect: false,
+        },
+        dir,
+        "servo_angle",
+    )?;
+    if tail {
+        let tip = get("fin_tip_y_m");
+        render(
+            &Figure {
+                title: "Caudal fin tip amplitude",
+                x_label: "time (s)",
+                y_label: "fin-tip lateral position (m)",
+                series: vec![Series {
+                    label,
+                    x: &t,
+                    y: &tip,
+                    dashed: false,
+                }],
+                equal_aspect: false,
+            },
+            dir,
+            "fin_tip_amplitude",
+        )?;
+        let ang = deg(get("fin_angle_rad"));
+        render(
+            &Figure {
+                title: "Caudal fin angle",
+                x_label: "time (s)",
+                y_label: "fin angle to centreline (deg)",
+                series: vec![Series {
+                    label,
+                    x: &t,
+                    y: &ang,
+                    dashed: false,
+                }],
+                equal_aspect: false,
+            },
+            dir,
+            "fin_angle",
+        )?;
+    }
+    let u = get("u_m_s");
+    render(
+        &Figure {
+            title: "Surge speed",
+            x_label: "time (s)",
+            y_label: "surge speed u (m/s)",
+            series: vec![Series {
+                label,
+                x: &t,
+                y: &u,
+                dashed: false,
+            }],
+            equal_aspect: false,
+        },
+        dir,
+        "surge_speed",
+    )?;
+    let (x, y) = (get("x_m"), get("y_m"));
+    render(
+        &Figure {
+            title: "Track",
+            x_label: "east y (m)",
+            y_label: "north x (m)",
+            series: vec![Series {
+                label,
+                x: &y,
+                y: &x,
+                dashed: false,
+            }],
+            equal_aspect: true,
+        },
+        dir,
+        "track",
+    )?;
+    let psi = deg(get("psi_rad"));
+    render(
+        &Figure {
+            title: "Heading",
+            x_label: "time (s)",
+            y_label: "heading psi (deg)",
+            series: vec![Series {
+                label,
+                x: &t,
+                y: &psi,
+                dashed: false,
+            }],
+            equal_aspect: false,
+        },
+        dir,
+        "heading",
+    )?;
+    Ok(())
+}
+
+/// Writes a simulation's outputs into `dir` (replacing it), atomically.
+///
+/// # Errors
+/// A [`ReportError`] naming the path; `dir` is then left as it was.
+pub fn write_simulation(
+    dir: &Path,
+    cfg: &VehicleConfig,
+    which: Maneuver,
+    metrics: &Metrics,
+    traj: &Trajectory,
+) -> Result<(), ReportError> {
+    let parent = dir
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    std::fs::create_dir_all(&parent).map_err(|e| werr(&parent, e))?;
+    let name = dir
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).map_err(|e| werr(&tmp, e))?;
+    let result = (|| {
+        let json = serde_json::to_string_pretty(&metrics_json(cfg, which, metrics))
+            .map_err(|e| werr(dir, e))?;
+        std::fs::write(tmp.join("metrics.json"), json + "\n")
+            .map_err(|e| werr(&tmp.join("metrics.json"), e))?;
+        std::fs::write(tmp.join("vehicle.toml"), &cfg.resolved_toml)
+            .map_err(|e| werr(&tmp.join("vehicle.toml"), e))?;
+        let mut df = table::trajectory_frame(traj).map_err(|e| werr(dir, e))?;
+        table::write_csv(&mut df, &tmp.join("trajectory.csv"))
+            .map_err(|e| werr(&tmp.join("trajectory.csv"), e))?;
+        table::write_parquet(&mut df, &tmp.join("trajectory.parquet"))
+            .map_err(|e| werr(&tmp.join("trajectory.parquet"), e))?;
+        let tail = matches!(cfg.kind(), crate::config::VehicleKind::Tendon);
+        figures(&tmp, traj, &cfg.name, tail).map_err(|e| werr(dir, e))?;
+        Ok(())
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(e);
+    }
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(|e| werr(dir, e))?;
+    }
+    std::fs::rename(&tmp, dir).map_err(|e| werr(dir, e))
+}

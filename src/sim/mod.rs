@@ -1,0 +1,214 @@
+//! Multirate simulation (Seed §4 and Fig. 7; physics.md §7).
+//!
+//! Two loops at separately configurable steps:
+//! * the **fast loop** (`dt_fast_s`): servo or propeller motor, PID, tendon, D-H tail
+//!   kinematics and the Lighthill force, RK4 per sub-step, with the vehicle velocity ν held
+//!   over the outer step;
+//! * the **vehicle loop** (`dt_vehicle_s`, an integer multiple of `dt_fast_s`): the 6-DOF hull
+//!   by RK4, driven by the fast loop's force *averaged* over the sub-steps of the outer step (a
+//!   zero-order hold of the mean, not the last sample: the tail force has strong content at
+//!   twice the beat frequency).
+//!
+//! The hot path allocates nothing: the only heap work is the trajectory, reserved up front.
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check, positive, ParamError, SimError};
+use crate::math::{rk4_step, rzyx, tzyx, Eta, Nu, Tau, Vector3};
+use crate::model::vehicle::{Channels, FastOut, Input, Vehicle};
+
+/// Step sizes of the two loops.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSettings {
+    /// Fast (actuator and tail) step (s).
+    pub dt_fast_s: f64,
+    /// Vehicle step (s); an integer multiple of `dt_fast_s`.
+    pub dt_vehicle_s: f64,
+}
+
+impl SimSettings {
+    /// Checks the steps and returns the number of fast sub-steps per vehicle step.
+    ///
+    /// # Errors
+    /// If a step is not positive or the ratio is not an integer.
+    pub fn substeps(&self) -> Result<usize, ParamError> {
+        positive("sim.dt_fast_s", self.dt_fast_s)?;
+        positive("sim.dt_vehicle_s", self.dt_vehicle_s)?;
+        check(
+            self.dt_vehicle_s <= 1.0,
+            "sim.dt_vehicle_s",
+            self.dt_vehicle_s,
+            "must be at most 1 s",
+        )?;
+        let ratio = self.dt_vehicle_s / self.dt_fast_s;
+        check(
+            ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-6,
+            "sim.dt_vehicle_s",
+            self.dt_vehicle_s,
+            &format!(
+                "must be an integer multiple of sim.dt_fast_s = {}",
+                self.dt_fast_s
+            ),
+        )?;
+        Ok(ratio.round() as usize)
+    }
+
+    /// Both steps halved (for convergence studies).
+    #[must_use]
+    pub fn halved(&self) -> Self {
+        Self {
+            dt_fast_s: 0.5 * self.dt_fast_s,
+            dt_vehicle_s: 0.5 * self.dt_vehicle_s,
+        }
+    }
+}
+
+/// Recorded time series, one row per vehicle step (structure of arrays, SI units).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trajectory {
+    /// Time (s).
+    pub t_s: Vec<f64>,
+    /// η rows.
+    pub eta: Vec<Eta>,
+    /// ν rows.
+    pub nu: Vec<Nu>,
+    /// Mean propulsor force over the step (N, N·m).
+    pub tau: Vec<Tau>,
+    /// Mean electrical power over the step (W).
+    pub power_w: Vec<f64>,
+    /// Actuator channels at the end of the step.
+    pub channels: Vec<Channels>,
+    /// The demand applied during the step.
+    pub input: Vec<Input>,
+}
+
+impl Trajectory {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            t_s: Vec::with_capacity(n),
+            eta: Vec::with_capacity(n),
+            nu: Vec::with_capacity(n),
+            tau: Vec::with_capacity(n),
+            power_w: Vec::with_capacity(n),
+            channels: Vec::with_capacity(n),
+            input: Vec::with_capacity(n),
+        }
+    }
+
+    /// Number of rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// True when nothing was recorded.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    /// Speed over ground U = √(u² + v²) of row `i` (m/s).
+    #[must_use]
+    pub fn speed_m_s(&self, i: usize) -> f64 {
+        self.nu[i][0].hypot(self.nu[i][1])
+    }
+}
+
+/// Names of the 12 vehicle states, for error messages.
+pub const STATE_NAMES: [&str; 12] = [
+    "x_m",
+    "y_m",
+    "z_m",
+    "phi_rad",
+    "theta_rad",
+    "psi_rad",
+    "u_m_s",
+    "v_m_s",
+    "w_m_s",
+    "p_rad_s",
+    "q_rad_s",
+    "r_rad_s",
+];
+
+/// η̇ = J(η) ν (Seed eqs. 8–9; Fossen eqs. 2.40–2.41).
+#[inline]
+#[must_use]
+pub fn kinematics(eta: &Eta, nu: &Nu) -> Eta {
+    let j1 = rzyx(eta[3], eta[4], eta[5]);
+    let j2 = tzyx(eta[3], eta[4]);
+    let p = j1 * Vector3::new(nu[0], nu[1], nu[2]);
+    let a = j2 * Vector3::new(nu[3], nu[4], nu[5]);
+    Eta::new(p.x, p.y, p.z, a.x, a.y, a.z)
+}
+
+/// Runs the multirate simulation from rest at the origin for `t_end_s`, asking `control` for
+/// the demand at the start of every vehicle step (it sees t, η and ν).
+///
+/// # Errors
+/// [`SimError::NonFinite`] as soon as a state stops being finite; a settings error if the
+/// steps are invalid.
+pub fn simulate<V: Vehicle>(
+    vehicle: &V,
+    settings: &SimSettings,
+    t_end_s: f64,
+    mut control: impl FnMut(f64, &Eta, &Nu) -> Input,
+) -> Result<Trajectory, SimError> {
+    let substeps = settings.substeps()?;
+    let h = settings.dt_vehicle_s;
+    let hf = h / substeps as f64;
+    let steps = (t_end_s / h).round() as usize;
+    let mut traj = Trajectory::with_capacity(steps + 1);
+    let mut x = SVector::<f64, 12>::zeros();
+    let mut fast = V::Fast::default();
+    let hull = vehicle.hull();
+
+    let mut input = control(0.0, &Eta::zeros(), &Nu::zeros());
+    traj.t_s.push(0.0);
+    traj.eta.push(Eta::zeros());
+    traj.nu.push(Nu::zeros());
+    traj.tau.push(Tau::zeros());
+    traj.power_w.push(0.0);
+    traj.channels.push(vehicle.channels(&fast, &input, 0.0));
+    traj.input.push(input);
+
+    for k in 0..steps {
+        let t = k as f64 * h;
+        let eta = Eta::from_iterator(x.iter().take(6).copied());
+        let nu = Nu::from_iterator(x.iter().skip(6).copied());
+        input = control(t, &eta, &nu);
+
+        let mut avg = FastOut::default();
+        for j in 0..substeps {
+            let o = vehicle.fast_step(&mut fast, &input, t + j as f64 * hf, &nu, hf);
+            avg.accumulate(&o);
+        }
+        avg.scale(1.0 / substeps as f64);
+
+        x = rk4_step(&x, h, |s| {
+            let eta = Eta::new(s[0], s[1], s[2], s[3], s[4], s[5]);
+            let nu = Nu::new(s[6], s[7], s[8], s[9], s[10], s[11]);
+            let tau = vehicle.tau(&nu, &avg);
+            let deta = kinematics(&eta, &nu);
+            let dnu = hull.acceleration(&eta, &nu, &tau);
+            SVector::<f64, 12>::from_iterator(deta.iter().chain(dnu.iter()).copied())
+        });
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(SimError::NonFinite {
+                t_s: t + h,
+                channel: STATE_NAMES[i],
+                value: x[i],
+            });
+        }
+        let t1 = t + h;
+        traj.t_s.push(t1);
+        traj.eta.push(Eta::from_iterator(x.iter().take(6).copied()));
+        traj.nu.push(Nu::from_iterator(x.iter().skip(6).copied()));
+        traj.tau.push(avg.tau);
+        traj.power_w.push(avg.power_w);
+        traj.channels.push(vehicle.channels(&fast, &input, t1));
+        traj.input.push(input);
+    }
+    Ok(traj)
+}
