@@ -405,6 +405,7 @@ pub fn servo_step<V: Vehicle>(
             throttle: 0.0,
             steer: 0.0,
             servo_rad: Some(level),
+            switch: None,
         }
     })?;
     let ang: Vec<f64> = traj.channels.iter().map(|c| c.servo_rad).collect();
@@ -415,10 +416,20 @@ pub fn servo_step<V: Vehicle>(
     let r90 = first_crossing(t, &ang, 0.9 * a, i0, true).unwrap_or(f64::NAN);
     let peak = ang[i0..i1].iter().copied().fold(f64::MIN, f64::max);
     let band = 0.02 * a;
+    // Settling: the last exit from the ±2 % band, interpolated between samples.
     let last_out = (i0..i1)
         .rev()
         .find(|&i| (ang[i] - a).abs() > band)
         .unwrap_or(i0);
+    let settle_t = if last_out + 1 < i1 {
+        let (e0, e1) = (
+            (ang[last_out] - a).abs() - band,
+            (ang[last_out + 1] - a).abs() - band,
+        );
+        t[last_out] + e0 / (e0 - e1) * (t[last_out + 1] - t[last_out])
+    } else {
+        t[last_out]
+    };
     let peak_speed = traj
         .channels
         .windows(2)
@@ -429,7 +440,7 @@ pub fn servo_step<V: Vehicle>(
         StepMetrics {
             rise_time_s: r90 - r10,
             overshoot_pct: 100.0 * ((peak - a) / a).max(0.0),
-            settling_time_s: t[(last_out + 1).min(i1 - 1)] - t0,
+            settling_time_s: settle_t - t0,
             peak_speed_deg_s: peak_speed.to_degrees(),
         },
         traj,
@@ -449,6 +460,7 @@ pub fn surge<V: Vehicle>(
         throttle: 1.0,
         steer: 0.0,
         servo_rad: None,
+        switch: None,
     })?;
     let w = period_samples(v, sim);
     let u: Vec<f64> = traj.nu.iter().map(|n| n[0]).collect();
@@ -502,6 +514,7 @@ pub fn turning_circle<V: Vehicle>(
         throttle: 1.0,
         steer: if t < approach { 0.0 } else { 1.0 },
         servo_rad: None,
+        switch: None,
     })?;
     let w = period_samples(v, sim);
     let t = &traj.t_s;
@@ -595,6 +608,7 @@ pub fn zigzag<V: Vehicle>(
     let mut psi_ref: Option<f64> = None;
     let mut steer = 1.0;
     let mut executes: Vec<f64> = Vec::with_capacity(16);
+    let h = sim.dt_vehicle_s;
     let traj = simulate(v, sim, s.duration_s, |t, eta, nu| {
         sum += eta[5] - ring[head];
         sum_r += nu[5] - ring_r[head];
@@ -602,30 +616,47 @@ pub fn zigzag<V: Vehicle>(
         ring_r[head] = nu[5];
         head = (head + 1) % w;
         filled = (filled + 1).min(w);
-        let psi_f = (sum + sum_r * half_period) / filled as f64;
+        let r_bar = sum_r / filled as f64;
+        let psi_f = sum / filled as f64 + r_bar * half_period;
         if t < approach {
             return Input {
                 throttle: 1.0,
                 steer: 0.0,
                 servo_rad: None,
+                switch: None,
             };
         }
         let p0 = *psi_ref.get_or_insert_with(|| {
             executes.push(t);
             psi_f
         });
+        // The execute falls between vehicle steps: extrapolate the estimate with r̄ and hand
+        // the fast loop the switch time, so the trigger is not quantised to the vehicle step.
         let d = psi_f - p0;
-        if steer > 0.0 && d >= psi_s {
-            steer = -1.0;
-            executes.push(t);
-        } else if steer < 0.0 && d <= -psi_s {
-            steer = 1.0;
-            executes.push(t);
+        let target = if steer > 0.0 { psi_s } else { -psi_s };
+        let crosses = (steer > 0.0 && d + r_bar.max(0.0) * h >= psi_s)
+            || (steer < 0.0 && d + r_bar.min(0.0) * h <= -psi_s);
+        if crosses {
+            let dt = if r_bar.abs() > 1e-12 {
+                ((target - d) / r_bar).clamp(0.0, h)
+            } else {
+                0.0
+            };
+            let before = steer;
+            steer = -steer;
+            executes.push(t + dt);
+            return Input {
+                throttle: 1.0,
+                steer: before,
+                servo_rad: None,
+                switch: Some((t + dt, steer)),
+            };
         }
         Input {
             throttle: 1.0,
             steer,
             servo_rad: None,
+            switch: None,
         }
     })?;
     if executes.len() < 3 {

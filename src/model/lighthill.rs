@@ -20,13 +20,19 @@ pub fn virtual_mass_kg_per_m(rho_kg_m3: f64, span_m: f64, beta: f64) -> f64 {
     beta * std::f64::consts::FRAC_PI_4 * rho_kg_m3 * span_m * span_m
 }
 
-/// Reactive force [F_x, F_y] (N, body axes) on a trailing edge at fin angle ϕ (rad, positive
-/// with the fin pointing to starboard) moving at [V_x, V_y] (m/s, body axes, relative to the
-/// still water). The head-ward tangent is t̂ = (cos ϕ, −sin ϕ).
+/// Reactive force [F_x, F_y] (N, body axes) on a trailing edge at fin angle ϕ (given as
+/// sin ϕ, cos ϕ; positive with the fin pointing to starboard) moving at [V_x, V_y] (m/s, body
+/// axes, relative to the still water). The head-ward tangent is t̂ = (cos ϕ, −sin ϕ).
 #[inline]
 #[must_use]
-pub fn reactive_force_n(m_kg_per_m: f64, vx_m_s: f64, vy_m_s: f64, fin_angle_rad: f64) -> [f64; 2] {
-    let (s, c) = fin_angle_rad.sin_cos();
+pub fn reactive_force_n(
+    m_kg_per_m: f64,
+    vx_m_s: f64,
+    vy_m_s: f64,
+    sin_fin: f64,
+    cos_fin: f64,
+) -> [f64; 2] {
+    let (s, c) = (sin_fin, cos_fin);
     // t̂ = (c, −s), n̂ = (s, c)
     let w = vx_m_s * s + vy_m_s * c;
     let ut = vx_m_s * c - vy_m_s * s;
@@ -61,7 +67,7 @@ mod tests {
                 let t = (k as f64 + 0.5) / n as f64;
                 let hdot = amp * 2.0 * PI * (2.0 * PI * t).cos();
                 let ang = (slope * (2.0 * PI * t + phase).sin()).atan();
-                reactive_force_n(m, u, hdot, ang)[0]
+                reactive_force_n(m, u, hdot, ang.sin(), ang.cos())[0]
             })
             .sum::<f64>()
             / n as f64
@@ -89,7 +95,7 @@ mod tests {
             let ang: f64 = 0.6 * (k as f64 * 0.3).sin();
             let hdot = -u * ang.tan();
             // V_x = U, V_y = ḣ; with w = 0 both components vanish (round-off only).
-            let f = reactive_force_n(m, u, hdot, ang);
+            let f = reactive_force_n(m, u, hdot, ang.sin(), ang.cos());
             assert_relative_eq!(f[0], 0.0, epsilon = 1e-12);
             assert_relative_eq!(f[1], 0.0, epsilon = 1e-12);
         }

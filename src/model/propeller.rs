@@ -98,7 +98,8 @@ pub enum PropellerTable {
     },
 }
 
-/// Linear interpolation in an increasing abscissa, clamped at both ends.
+/// Linear interpolation in an increasing abscissa, clamped at both ends. On a uniform grid
+/// (the shipped tables) the interval is found by one multiplication instead of a search.
 #[inline]
 fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     let n = xs.len();
@@ -108,7 +109,12 @@ fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     if x >= xs[n - 1] {
         return ys[n - 1];
     }
-    let i = xs.partition_point(|&v| v <= x).clamp(1, n - 1);
+    let guess = (((x - xs[0]) / (xs[n - 1] - xs[0])) * (n - 1) as f64) as usize + 1;
+    let i = if guess < n && xs[guess - 1] <= x && x < xs[guess] {
+        guess
+    } else {
+        xs.partition_point(|&v| v <= x).clamp(1, n - 1)
+    };
     let f = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
     ys[i - 1] + f * (ys[i] - ys[i - 1])
 }
@@ -339,6 +345,19 @@ mod tests {
             )
             .unwrap();
         }
+    }
+
+    #[test]
+    fn interpolation_is_exact_on_nodes_and_linear_between_on_any_grid() {
+        let xs = [0.0, 0.1, 0.3, 0.35, 1.0];
+        let ys = [1.0, 2.0, 0.0, 5.0, 4.0];
+        for i in 0..xs.len() {
+            assert_relative_eq!(interp(&xs, &ys, xs[i]), ys[i], epsilon = 1e-15);
+        }
+        assert_relative_eq!(interp(&xs, &ys, 0.2), 1.0, epsilon = 1e-12);
+        assert_relative_eq!(interp(&xs, &ys, 0.6), 5.0 - 0.25 / 0.65, epsilon = 1e-12);
+        assert_relative_eq!(interp(&xs, &ys, -1.0), 1.0, epsilon = 1e-15);
+        assert_relative_eq!(interp(&xs, &ys, 9.0), 4.0, epsilon = 1e-15);
     }
 
     #[test]

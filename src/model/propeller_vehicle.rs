@@ -173,10 +173,10 @@ impl PropellerVehicle {
         )
     }
 
-    fn rudder_command_rad(&self, input: &Input) -> f64 {
+    fn rudder_command_rad(&self, input: &Input, t_s: f64) -> f64 {
         input
             .servo_rad
-            .unwrap_or(input.steer.clamp(-1.0, 1.0) * self.max_rudder_rad)
+            .unwrap_or(input.steer_at(t_s).clamp(-1.0, 1.0) * self.max_rudder_rad)
     }
 }
 
@@ -192,31 +192,36 @@ impl Vehicle for PropellerVehicle {
         &self,
         x: &mut PropellerFast,
         input: &Input,
-        _t_s: f64,
+        t_s: f64,
         nu: &Nu,
         dt_s: f64,
     ) -> FastOut {
         let volts = input.throttle.clamp(0.0, 1.0) * self.p.drive.max_motor_voltage_v;
         let pp = &self.p.propulsion;
         let load_factor = 1.0 / (pp.gear_ratio * pp.gear_efficiency);
-        let w = SVector::<f64, 1>::new(x.motor_speed_rad_s);
+        // State [ω_m, ∫ V i dt]: the energy is integrated with the same RK4 weights.
+        let w = SVector::<f64, 2>::new(x.motor_speed_rad_s, 0.0);
         let w = rk4_step(&w, dt_s, |s| {
             let i = motor::quasi_static_current_a(&self.p.motor, volts, s[0]);
             let (_, q) = self.thrust_torque(s[0], nu[0]);
-            SVector::<f64, 1>::new(motor::speed_rate_rad_s2(
+            let dw = motor::speed_rate_rad_s2(
                 &self.p.motor,
                 self.inertia_motor_kg_m2,
                 i,
                 s[0],
                 q * load_factor,
-            ))
+            );
+            SVector::<f64, 2>::new(dw, volts * i)
         });
         x.motor_speed_rad_s = w[0];
         x.current_a = motor::quasi_static_current_a(&self.p.motor, volts, w[0]);
         let (thrust, torque) = self.thrust_torque(w[0], nu[0]);
-        let s = self
-            .rudder_servo
-            .step(&mut x.rudder, self.rudder_command_rad(input), 0.0, dt_s);
+        let s = self.rudder_servo.step(
+            &mut x.rudder,
+            self.rudder_command_rad(input, t_s),
+            0.0,
+            dt_s,
+        );
         let delta = x
             .rudder
             .angle_rad
@@ -231,7 +236,7 @@ impl Vehicle for PropellerVehicle {
                 0.0,
             ),
             aux: [thrust, delta],
-            power_w: volts * x.current_a + s.voltage_v * s.current_a,
+            power_w: w[1] / dt_s + s.mean_power_w,
         }
     }
 
@@ -284,11 +289,11 @@ impl Vehicle for PropellerVehicle {
         t
     }
 
-    fn channels(&self, x: &PropellerFast, input: &Input, _t_s: f64) -> Channels {
+    fn channels(&self, x: &PropellerFast, input: &Input, t_s: f64) -> Channels {
         Channels {
             servo_cmd_rad: self
                 .rudder_servo
-                .clip_command(self.rudder_command_rad(input)),
+                .clip_command(self.rudder_command_rad(input, t_s)),
             servo_rad: x.rudder.angle_rad,
             tip_y_m: 0.0,
             fin_angle_rad: x

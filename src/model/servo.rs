@@ -113,11 +113,21 @@ impl ServoParams {
     /// Builds the runtime servo (degrees converted to radians here, once).
     #[must_use]
     pub fn build(&self) -> Servo {
+        let j = self.motor.rotor_inertia_kg_m2
+            + self.load_inertia_kg_m2 / (self.gear_ratio * self.gear_ratio);
+        let m = &self.motor;
         Servo {
             p: *self,
             travel_limit_rad: self.travel_limit_deg.to_radians(),
-            inertia_motor_kg_m2: self.motor.rotor_inertia_kg_m2
-                + self.load_inertia_kg_m2 / (self.gear_ratio * self.gear_ratio),
+            inertia_motor_kg_m2: j,
+            folded: Folded {
+                a: m.torque_constant_n_m_per_a / (m.resistance_ohm * j),
+                c: (m.torque_constant_n_m_per_a * m.back_emf_v_s_per_rad / m.resistance_ohm
+                    + m.viscous_friction_n_m_s_per_rad)
+                    / j,
+                d: 1.0 / (self.gear_ratio * self.gear_efficiency * j),
+                inv_n: 1.0 / self.gear_ratio,
+            },
         }
     }
 }
@@ -131,6 +141,18 @@ pub struct Servo {
     pub travel_limit_rad: f64,
     /// J_eq on the motor shaft (kg·m²).
     pub inertia_motor_kg_m2: f64,
+    /// Seed eqs. (1)–(2) with i = (V − K_e ω)/R folded into ω̇ = a V − c ω − d T_l (hot path).
+    folded: Folded,
+}
+
+/// Constants of the quasi-static servo equation ω̇_m = a V − c ω_m − d T_l,out:
+/// a = K_t/(R J), c = (K_t K_e/R + b)/J, d = 1/(N η_g J); and 1/N.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Folded {
+    a: f64,
+    c: f64,
+    d: f64,
+    inv_n: f64,
 }
 
 /// Servo state: output angle (rad), motor speed (rad/s), PID integral (rad·s), current (A;
@@ -154,6 +176,8 @@ pub struct ServoSample {
     pub voltage_v: f64,
     /// Motor current (A).
     pub current_a: f64,
+    /// Mean electrical power V·i over the step (W).
+    pub mean_power_w: f64,
 }
 
 impl Servo {
@@ -187,28 +211,40 @@ impl Servo {
 
     /// Right-hand side on x = [θ_out, ω_m, ∫e, i].
     #[inline]
-    fn rhs(&self, x: &SVector<f64, 4>, cmd_rad: f64, load_torque_out_n_m: f64) -> SVector<f64, 4> {
-        let n = self.p.gear_ratio;
-        let speed_out = x[1] / n;
+    fn rhs(&self, x: &SVector<f64, 5>, cmd_rad: f64, load_torque_out_n_m: f64) -> SVector<f64, 5> {
+        let f = &self.folded;
+        let speed_out = x[1] * f.inv_n;
         let (raw, v) = self.pid_voltage(cmd_rad, x[0], speed_out, x[2]);
         let e = cmd_rad - x[0];
         let windup = (raw > v && e > 0.0) || (raw < v && e < 0.0);
-        let (i, di) = match self.p.electrical {
-            ElectricalModel::QuasiStatic => {
-                (motor::quasi_static_current_a(&self.p.motor, v, x[1]), 0.0)
-            }
+        let (dw, di, i) = match self.p.electrical {
+            ElectricalModel::QuasiStatic => (
+                f.a * v - f.c * x[1] - f.d * load_torque_out_n_m,
+                0.0,
+                motor::quasi_static_current_a(&self.p.motor, v, x[1]),
+            ),
             ElectricalModel::Dynamic => {
-                (x[3], motor::current_rate_a_s(&self.p.motor, v, x[3], x[1]))
+                let load_motor = load_torque_out_n_m / (self.p.gear_ratio * self.p.gear_efficiency);
+                let dw = motor::speed_rate_rad_s2(
+                    &self.p.motor,
+                    self.inertia_motor_kg_m2,
+                    x[3],
+                    x[1],
+                    load_motor,
+                );
+                (
+                    dw,
+                    motor::current_rate_a_s(&self.p.motor, v, x[3], x[1]),
+                    x[3],
+                )
             }
         };
-        let load_motor = load_torque_out_n_m / (n * self.p.gear_efficiency);
-        let dw =
-            motor::speed_rate_rad_s2(&self.p.motor, self.inertia_motor_kg_m2, i, x[1], load_motor);
-        SVector::<f64, 4>::new(speed_out, dw, if windup { 0.0 } else { e }, di)
+        // x[4] is the electrical energy drawn, ∫ V i dt, integrated with the same RK4 weights.
+        SVector::<f64, 5>::new(speed_out, dw, if windup { 0.0 } else { e }, di, v * i)
     }
 
     /// Advances the servo by `dt_s` with the command and the output-side load torque held
-    /// (zero-order hold), by one RK4 step.
+    /// (zero-order hold), by one RK4 step. The sample's power is the mean over the step.
     #[inline]
     pub fn step(
         &self,
@@ -218,17 +254,18 @@ impl Servo {
         dt_s: f64,
     ) -> ServoSample {
         let cmd = self.clip_command(cmd_rad);
-        let x = SVector::<f64, 4>::new(
+        let x = SVector::<f64, 5>::new(
             s.angle_rad,
             s.motor_speed_rad_s,
             s.integral_rad_s,
             s.current_a,
+            0.0,
         );
         let x = rk4_step(&x, dt_s, |y| self.rhs(y, cmd, load_torque_out_n_m));
         s.angle_rad = x[0];
         s.motor_speed_rad_s = x[1];
         s.integral_rad_s = x[2];
-        let (_, v) = self.pid_voltage(cmd, x[0], x[1] / self.p.gear_ratio, x[2]);
+        let (_, v) = self.pid_voltage(cmd, x[0], x[1] * self.folded.inv_n, x[2]);
         s.current_a = match self.p.electrical {
             ElectricalModel::QuasiStatic => motor::quasi_static_current_a(&self.p.motor, v, x[1]),
             ElectricalModel::Dynamic => x[3],
@@ -236,6 +273,7 @@ impl Servo {
         ServoSample {
             voltage_v: v,
             current_a: s.current_a,
+            mean_power_w: x[4] / dt_s,
         }
     }
 
@@ -339,6 +377,30 @@ pub(crate) mod tests {
         }
         assert!(max_diff < 0.01 * cmd, "max difference {} rad", max_diff);
         assert_relative_eq!(a.angle_rad, cmd, max_relative = 0.01);
+    }
+
+    #[test]
+    fn folded_hot_path_equals_the_two_motor_equations() {
+        // ω̇ = a V − c ω − d T_l must be eqs. (1)–(2) with L di/dt = 0, to round-off.
+        let p = hs5645();
+        let servo = p.build();
+        for (v, w, tl) in [(6.0, 0.0, 0.0), (-3.0, 800.0, 0.4), (1.5, -1200.0, -0.9)] {
+            let i = motor::quasi_static_current_a(&p.motor, v, w);
+            let reference = motor::speed_rate_rad_s2(
+                &p.motor,
+                servo.inertia_motor_kg_m2,
+                i,
+                w,
+                tl / (p.gear_ratio * p.gear_efficiency),
+            );
+            let f = &servo.folded;
+            assert_relative_eq!(
+                f.a * v - f.c * w - f.d * tl,
+                reference,
+                max_relative = 1e-12,
+                epsilon = 1e-6
+            );
+        }
     }
 
     #[test]

@@ -90,6 +90,12 @@ pub struct TipKinematics {
     pub vy_m_s: f64,
     /// Fin angular rate ϕ̇_n (rad/s).
     pub angle_rate_rad_s: f64,
+    /// sin ϕ_n (from the rotation recurrence, no extra transcendental call).
+    pub sin_angle: f64,
+    /// cos ϕ_n.
+    pub cos_angle: f64,
+    /// cos(θ_i/2) = cos(Θ/2n), the tendon chord factor.
+    pub cos_half_joint: f64,
 }
 
 /// One D-H link transform A = RotZ(θ)·TransZ(d)·TransX(a)·RotX(α) (Craig 1989, standard form).
@@ -169,6 +175,9 @@ pub fn uniform_bend_tip(
         vx_m_s: -dx0,
         vy_m_s: dy0,
         angle_rate_rad_s: bend_rate_rad_s,
+        sin_angle: s,
+        cos_angle: c,
+        cos_half_joint: (0.5 * (1.0 + cd)).sqrt(),
     }
 }
 
@@ -199,6 +208,9 @@ mod tests {
         assert_relative_eq!(tip.x_m, -0.3 - x0, epsilon = 1e-14);
         assert_relative_eq!(tip.y_m, y0, epsilon = 1e-14);
         assert_relative_eq!(tip.angle_rad, ang, epsilon = 1e-14);
+        assert_relative_eq!(tip.sin_angle, bend.sin(), epsilon = 1e-14);
+        assert_relative_eq!(tip.cos_angle, bend.cos(), epsilon = 1e-14);
+        assert_relative_eq!(tip.cos_half_joint, (bend / 20.0).cos(), epsilon = 1e-14);
     }
 
     #[test]

@@ -59,36 +59,37 @@ pub fn total_bend_rad(displacement_m: f64, offset_m: f64, n_joints: usize) -> f6
             .asin()
 }
 
-/// dΘ/dφ, the transmission ratio from arm angle to total bend (–).
+/// dΘ/dφ = r cos φ / (b_t cos(Θ/2n)), the transmission ratio from arm angle to total bend
+/// (–), from the cosines of the arm angle and of half a joint angle.
 #[must_use]
 pub fn bend_per_arm_angle(
     arm_radius_m: f64,
     offset_m: f64,
-    arm_angle_rad: f64,
-    bend_rad: f64,
-    n_joints: usize,
+    cos_arm: f64,
+    cos_half_joint: f64,
 ) -> f64 {
-    arm_radius_m * arm_angle_rad.cos() / (offset_m * (bend_rad / (2.0 * n_joints as f64)).cos())
+    arm_radius_m * cos_arm / (offset_m * cos_half_joint)
+}
+
+/// cos(θ_i/2) = cos(Θ/2n), the chord factor of each joint (–).
+#[must_use]
+pub fn half_joint_cos(bend_rad: f64, n_joints: usize) -> f64 {
+    (bend_rad / (2.0 * n_joints as f64)).cos()
 }
 
 /// Tendon tensions (port, starboard) in N that hold a tail moment `moment_n_m` (positive:
-/// bending the tail to starboard) at bend Θ. The slack side carries no load.
+/// bending the tail to starboard), F = M / (b_t cos(Θ/2n)). The slack side carries no load.
 #[must_use]
-pub fn tensions_n(moment_n_m: f64, offset_m: f64, bend_rad: f64, n_joints: usize) -> (f64, f64) {
-    let f = moment_n_m / (offset_m * (bend_rad / (2.0 * n_joints as f64)).cos());
+pub fn tensions_n(moment_n_m: f64, offset_m: f64, cos_half_joint: f64) -> (f64, f64) {
+    let f = moment_n_m / (offset_m * cos_half_joint);
     ((-f).max(0.0), f.max(0.0))
 }
 
 /// Load torque on the servo output shaft (N·m) from the tendon tensions, opposing positive φ
 /// when the starboard tendon is taut.
 #[must_use]
-pub fn servo_load_torque_n_m(
-    arm_radius_m: f64,
-    arm_angle_rad: f64,
-    port_n: f64,
-    stbd_n: f64,
-) -> f64 {
-    arm_radius_m * arm_angle_rad.cos() * (stbd_n - port_n)
+pub fn servo_load_torque_n_m(arm_radius_m: f64, cos_arm: f64, port_n: f64, stbd_n: f64) -> f64 {
+    arm_radius_m * cos_arm * (stbd_n - port_n)
 }
 
 #[cfg(test)]
@@ -121,7 +122,7 @@ mod tests {
             / (2.0 * h);
         let th = total_bend_rad(displacement_m(r, phi), b, 10);
         assert_relative_eq!(
-            bend_per_arm_angle(r, b, phi, th, 10),
+            bend_per_arm_angle(r, b, phi.cos(), half_joint_cos(th, 10)),
             fd,
             max_relative = 1e-7
         );
@@ -129,18 +130,18 @@ mod tests {
 
     #[test]
     fn slack_tendon_carries_no_load() {
-        let (port, stbd) = tensions_n(0.5, 0.025, 0.3, 10);
+        let (port, stbd) = tensions_n(0.5, 0.025, half_joint_cos(0.3, 10));
         assert!(port == 0.0 && stbd > 0.0);
-        let (port, stbd) = tensions_n(-0.5, 0.025, 0.3, 10);
+        let (port, stbd) = tensions_n(-0.5, 0.025, half_joint_cos(0.3, 10));
         assert!(stbd == 0.0 && port > 0.0);
         // Virtual work: F dΔL = M dΘ, so T_l dφ = M dΘ.
         let (r, b, phi) = (0.02, 0.025, 0.3);
         let th = total_bend_rad(displacement_m(r, phi), b, 10);
-        let (p, s) = tensions_n(0.5, b, th, 10);
-        let tl = servo_load_torque_n_m(r, phi, p, s);
+        let (p, s) = tensions_n(0.5, b, half_joint_cos(th, 10));
+        let tl = servo_load_torque_n_m(r, phi.cos(), p, s);
         assert_relative_eq!(
             tl,
-            0.5 * bend_per_arm_angle(r, b, phi, th, 10),
+            0.5 * bend_per_arm_angle(r, b, phi.cos(), half_joint_cos(th, 10)),
             max_relative = 1e-12
         );
     }

@@ -195,6 +195,8 @@ impl TendonVehicleParams {
 pub struct TailState {
     /// Total bend Θ (rad).
     pub bend_rad: f64,
+    /// cos φ of the servo arm.
+    pub cos_arm: f64,
     /// Trailing-edge kinematics.
     pub tip: tail::TipKinematics,
 }
@@ -206,7 +208,7 @@ impl TendonVehicle {
         if let Some(a) = input.servo_rad {
             return a;
         }
-        let offset = input.steer.clamp(-1.0, 1.0) * self.max_offset_rad;
+        let offset = input.steer_at(t_s).clamp(-1.0, 1.0) * self.max_offset_rad;
         let amp = self
             .amplitude_rad
             .min(self.servo.travel_limit_rad - offset.abs())
@@ -224,12 +226,15 @@ impl TendonVehicle {
             self.p.tendon.offset_m,
             self.p.tail.joints,
         );
-        let phi = s.angle_rad;
-        let bend = tendon::total_bend_rad(tendon::displacement_m(r, phi), b, n);
+        let (sin_arm, cos_arm) = s.angle_rad.sin_cos();
+        let bend = tendon::total_bend_rad(r * sin_arm, b, n);
+        // cos(Θ/2n) is needed for the rate, before the tip recurrence (which also returns it).
+        let chj = tendon::half_joint_cos(bend, n);
         let rate =
-            tendon::bend_per_arm_angle(r, b, phi, bend, n) * self.servo.output_speed_rad_s(s);
+            tendon::bend_per_arm_angle(r, b, cos_arm, chj) * self.servo.output_speed_rad_s(s);
         TailState {
             bend_rad: bend,
+            cos_arm,
             tip: tail::uniform_bend_tip(&self.p.tail, self.root_x_m, bend, rate),
         }
     }
@@ -256,19 +261,24 @@ impl Vehicle for TendonVehicle {
         let (u, v, r) = (nu[0], nu[1], nu[5]);
         let vx = u - r * tip.y_m + tip.vx_m_s;
         let vy = v + r * tip.x_m + tip.vy_m_s;
-        let f = lighthill::reactive_force_n(self.virtual_mass_kg_per_m, vx, vy, tip.angle_rad);
+        let f = lighthill::reactive_force_n(
+            self.virtual_mass_kg_per_m,
+            vx,
+            vy,
+            tip.sin_angle,
+            tip.cos_angle,
+        );
         // Moment of the fin force about joint 1, held by the taut tendon.
         let m1 = (tip.x_m - self.root_x_m) * f[1] - tip.y_m * f[0];
-        let (port, stbd) =
-            tendon::tensions_n(m1, self.p.tendon.offset_m, ts.bend_rad, self.p.tail.joints);
+        let (port, stbd) = tendon::tensions_n(m1, self.p.tendon.offset_m, tip.cos_half_joint);
         let load =
-            tendon::servo_load_torque_n_m(self.p.tendon.arm_radius_m, x.angle_rad, port, stbd);
+            tendon::servo_load_torque_n_m(self.p.tendon.arm_radius_m, ts.cos_arm, port, stbd);
         let cmd = self.servo_command_rad(input, t_s);
         let e = self.servo.step(x, cmd, load, dt_s);
         FastOut {
             tau: Tau::new(f[0], f[1], 0.0, 0.0, 0.0, tip.x_m * f[1] - tip.y_m * f[0]),
-            aux: [tip.angle_rad.sin().abs(), 0.0],
-            power_w: e.voltage_v * e.current_a,
+            aux: [tip.sin_angle.abs(), 0.0],
+            power_w: e.mean_power_w,
         }
     }
 

@@ -18,6 +18,21 @@ pub struct Input {
     pub steer: f64,
     /// Direct servo angle command (rad), bypassing the pattern generator: the servo step test.
     pub servo_rad: Option<f64>,
+    /// A steer change inside the step: (time in s, new steer). Lets a manoeuvre switch at an
+    /// event time between vehicle steps.
+    pub switch: Option<(f64, f64)>,
+}
+
+impl Input {
+    /// The steer in force at time `t_s`.
+    #[inline]
+    #[must_use]
+    pub fn steer_at(&self, t_s: f64) -> f64 {
+        match self.switch {
+            Some((ts, s)) if t_s >= ts => s,
+            _ => self.steer,
+        }
+    }
 }
 
 /// What one fast sub-step hands to the vehicle loop (averaged over the outer step).

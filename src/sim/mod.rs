@@ -2,8 +2,10 @@
 //!
 //! Two loops at separately configurable steps:
 //! * the **fast loop** (`dt_fast_s`): servo or propeller motor, PID, tendon, D-H tail
-//!   kinematics and the Lighthill force, RK4 per sub-step, with the vehicle velocity ν held
-//!   over the outer step;
+//!   kinematics and the Lighthill force, RK4 per sub-step, with the vehicle velocity ν
+//!   extrapolated linearly from the last two vehicle steps (physics.md §7 suggests a plain
+//!   hold; the convergence study showed that hold to be first order and to dominate the error,
+//!   through the tail-beat recoil in v and r);
 //! * the **vehicle loop** (`dt_vehicle_s`, an integer multiple of `dt_fast_s`): the 6-DOF hull
 //!   by RK4, driven by the fast loop's force *averaged* over the sub-steps of the outer step (a
 //!   zero-order hold of the mean, not the last sample: the tail force has strong content at
@@ -173,26 +175,35 @@ pub fn simulate<V: Vehicle>(
     traj.channels.push(vehicle.channels(&fast, &input, 0.0));
     traj.input.push(input);
 
+    let mut nu_prev = Nu::zeros();
     for k in 0..steps {
         let t = k as f64 * h;
-        let eta = Eta::from_iterator(x.iter().take(6).copied());
-        let nu = Nu::from_iterator(x.iter().skip(6).copied());
+        let eta: Eta = x.fixed_rows::<6>(0).into_owned();
+        let nu: Nu = x.fixed_rows::<6>(6).into_owned();
         input = control(t, &eta, &nu);
 
+        // The fast loop sees ν extrapolated linearly from the last two vehicle steps,
+        // evaluated at each sub-step's midpoint: second order in the vehicle step, where a
+        // plain hold is first order (the tail-beat recoil in v and r makes that error large).
+        let slope = (nu - nu_prev) / h;
+        nu_prev = nu;
         let mut avg = FastOut::default();
         for j in 0..substeps {
-            let o = vehicle.fast_step(&mut fast, &input, t + j as f64 * hf, &nu, hf);
+            let nu_j = nu + slope * ((j as f64 + 0.5) * hf);
+            let o = vehicle.fast_step(&mut fast, &input, t + j as f64 * hf, &nu_j, hf);
             avg.accumulate(&o);
         }
         avg.scale(1.0 / substeps as f64);
 
         x = rk4_step(&x, h, |s| {
-            let eta = Eta::new(s[0], s[1], s[2], s[3], s[4], s[5]);
-            let nu = Nu::new(s[6], s[7], s[8], s[9], s[10], s[11]);
+            let eta: Eta = s.fixed_rows::<6>(0).into_owned();
+            let nu: Nu = s.fixed_rows::<6>(6).into_owned();
             let tau = vehicle.tau(&nu, &avg);
-            let deta = kinematics(&eta, &nu);
-            let dnu = hull.acceleration(&eta, &nu, &tau);
-            SVector::<f64, 12>::from_iterator(deta.iter().chain(dnu.iter()).copied())
+            let mut d = SVector::<f64, 12>::zeros();
+            d.fixed_rows_mut::<6>(0).copy_from(&kinematics(&eta, &nu));
+            d.fixed_rows_mut::<6>(6)
+                .copy_from(&hull.acceleration(&eta, &nu, &tau));
+            d
         });
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return Err(SimError::NonFinite {
@@ -203,8 +214,8 @@ pub fn simulate<V: Vehicle>(
         }
         let t1 = t + h;
         traj.t_s.push(t1);
-        traj.eta.push(Eta::from_iterator(x.iter().take(6).copied()));
-        traj.nu.push(Nu::from_iterator(x.iter().skip(6).copied()));
+        traj.eta.push(x.fixed_rows::<6>(0).into_owned());
+        traj.nu.push(x.fixed_rows::<6>(6).into_owned());
         traj.tau.push(avg.tau);
         traj.power_w.push(avg.power_w);
         traj.channels.push(vehicle.channels(&fast, &input, t1));
