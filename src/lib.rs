@@ -19,4 +19,5 @@ pub mod maneuver;
 pub mod math;
 pub mod model;
 pub mod report;
+pub mod seed;
 pub mod sim;

@@ -1,4 +1,5 @@
 //! `robosalmon`: the command-line interface (thin; all logic lives in the library).
+#![allow(clippy::print_stdout)] // the binary is the one place that prints
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -35,6 +36,8 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run every manoeuvre of both default vehicles and print the results beside the Seed's.
+    SeedCheck,
     /// Real-time factor of each manoeuvre on one core.
     Bench {
         /// Repetitions per manoeuvre (the median is reported).
@@ -75,6 +78,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             s.push_str(&format!("wrote {}\n", dir.display()));
             print!("{s}");
+            Ok(())
+        }
+        Cmd::SeedCheck => {
+            let rows = robosalmon::seed::compare()?;
+            print!("{}", robosalmon::seed::markdown(&rows));
+            if let Some(r) = rows.iter().find(|r| matches!(r.ordering, Some((_, false)))) {
+                anyhow::bail!("the Seed's ordering does not hold for {}", r.quantity);
+            }
             Ok(())
         }
         Cmd::Bench { repeat } => {

@@ -585,7 +585,7 @@ pub(crate) mod tests {
         let nu = Nu::new(0.3, -0.1, 0.05, 0.2, -0.1, 0.4);
         assert!(h.damping_force(&nu).dot(&nu) < 0.0);
         let g = h.restoring(&Eta::zeros());
-        // Neutral buoyancy within the 3-digit mass: |W − B| ≈ 1e-3 N.
-        assert_relative_eq!(g, Tau::zeros(), epsilon = 2e-3);
+        // Neutral buoyancy within the 4-digit mass 7.069 kg: |W − B| = 4e-3 N.
+        assert_relative_eq!(g, Tau::zeros(), epsilon = 5e-3);
     }
 }

@@ -346,11 +346,12 @@ pub(crate) mod tests {
     #[test]
     fn saturated_servo_reaches_the_analytic_no_load_speed() {
         // With no position feedback reachable (huge command) the motor runs at V_s and must
-        // settle at V/(K_e + R b/K_t) / N; RK4 at 0.1 ms on a 15 ms time constant: 1e-6.
+        // settle at V/(K_e + R b/K_t) / N; after 0.5 s (≈ 30 time constants) and RK4 at 0.1 ms:
+        // 1e-6.
         let mut p = hs5645();
         p.travel_limit_deg = 180.0;
         let servo = p.build();
-        let (s, _) = run(&servo, 3.0, 1e-4, 0.2);
+        let (s, _) = run(&servo, 3.0, 1e-4, 0.5);
         assert_relative_eq!(
             servo.output_speed_rad_s(&s),
             servo.no_load_output_speed_rad_s(),
@@ -370,7 +371,7 @@ pub(crate) mod tests {
         let (mut a, mut b) = (ServoState::default(), ServoState::default());
         let cmd = 30f64.to_radians();
         let mut max_diff = 0.0f64;
-        for _ in 0..4000 {
+        for _ in 0..15_000 {
             qs.step(&mut a, cmd, 0.0, 2e-5);
             dy.step(&mut b, cmd, 0.0, 2e-5);
             max_diff = max_diff.max((a.angle_rad - b.angle_rad).abs());

@@ -18,7 +18,7 @@
 use nalgebra::Matrix4;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{check, in_range, positive, ParamError};
+use crate::error::{check, positive, ParamError};
 
 /// Tail and caudal-fin geometry.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -58,11 +58,15 @@ impl TailParams {
             self.fin_span_m,
             &format!("must be smaller than the hull length 2a = {hull_length_m} m"),
         )?;
-        in_range(
+        positive(&format!("{prefix}.fin_area_m2"), self.fin_area_m2)?;
+        check(
+            self.fin_area_m2 <= self.fin_span_m * self.fin_chord_m,
             &format!("{prefix}.fin_area_m2"),
             self.fin_area_m2,
-            f64::MIN_POSITIVE,
-            self.fin_span_m * self.fin_chord_m,
+            &format!(
+                "must not exceed span × chord = {} m²",
+                self.fin_span_m * self.fin_chord_m
+            ),
         )?;
         positive(&format!("{prefix}.root_depth_m"), self.root_depth_m)?;
         positive(&format!("{prefix}.peduncle_depth_m"), self.peduncle_depth_m)

@@ -1,0 +1,163 @@
+//! The Seed paper's headline results beside this model's, for both default vehicles:
+//! `robosalmon seed-check`. The Seed (§4) reports the orderings and two pairs of numbers: the
+//! steady turning radius (1.08 m tendon, 1.33 m propeller) and the 20/20 zig-zag overshoot
+//! (≈ 11 % and ≈ 40 %, read as 100 × overshoot angle / 20°, physics.md §8.2).
+
+use crate::config::VehicleConfig;
+use crate::error::LoadError;
+use crate::maneuver::{Maneuver, Metrics};
+
+/// One compared quantity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeedRow {
+    /// Description with unit.
+    pub quantity: &'static str,
+    /// Seed value, tendon vehicle (`None`: not given in numbers).
+    pub seed_tendon: Option<f64>,
+    /// This model, tendon vehicle.
+    pub ours_tendon: f64,
+    /// Seed value, propeller vehicle.
+    pub seed_propeller: Option<f64>,
+    /// This model, propeller vehicle.
+    pub ours_propeller: f64,
+    /// The Seed's ordering, and whether ours has it.
+    pub ordering: Option<(&'static str, bool)>,
+}
+
+/// A named ordering between the (tendon, propeller) values.
+type Ordering = Option<(&'static str, fn(f64, f64) -> bool)>;
+
+fn get(m: &Metrics, key: &str) -> f64 {
+    m.list()
+        .into_iter()
+        .find(|(k, _)| *k == key)
+        .map_or(f64::NAN, |(_, v)| v)
+}
+
+/// Runs all four manoeuvres of both default vehicles and builds the comparison.
+///
+/// # Errors
+/// If a default vehicle does not load; a failed manoeuvre shows as NaN.
+pub fn compare() -> Result<Vec<SeedRow>, LoadError> {
+    let t = VehicleConfig::load("tendon", &[])?;
+    let p = VehicleConfig::load("propeller", &[])?;
+    let run = |c: &VehicleConfig, m: Maneuver| c.run(m).map(|r| r.0).ok();
+    let metric =
+        |c: &VehicleConfig, m: Maneuver, k: &str| run(c, m).map_or(f64::NAN, |r| get(&r, k));
+    let row = |quantity, m, key: &str, seed_t, seed_p, ordering: Ordering| {
+        let (a, b) = (metric(&t, m, key), metric(&p, m, key));
+        SeedRow {
+            quantity,
+            seed_tendon: seed_t,
+            ours_tendon: a,
+            seed_propeller: seed_p,
+            ours_propeller: b,
+            ordering: ordering.map(|(s, f)| (s, f(a, b))),
+        }
+    };
+    Ok(vec![
+        row(
+            "maximum surge speed (m/s)",
+            Maneuver::Surge,
+            "max_surge_speed_m_s",
+            None,
+            None,
+            Some(("propeller faster", |a, b| b > a)),
+        ),
+        row(
+            "steady surge speed (m/s)",
+            Maneuver::Surge,
+            "steady_surge_speed_m_s",
+            None,
+            None,
+            Some(("propeller faster", |a, b| b > a)),
+        ),
+        row(
+            "steady turning radius (m)",
+            Maneuver::Turn,
+            "steady_turn_radius_m",
+            Some(1.08),
+            Some(1.33),
+            Some(("tendon tighter", |a, b| a < b)),
+        ),
+        row(
+            "tactical diameter (m)",
+            Maneuver::Turn,
+            "tactical_diameter_m",
+            None,
+            None,
+            None,
+        ),
+        row(
+            "20/20 zig-zag first overshoot (%)",
+            Maneuver::Zigzag,
+            "first_overshoot_pct",
+            Some(11.0),
+            Some(40.0),
+            Some(("tendon less", |a, b| a < b)),
+        ),
+        row(
+            "20/20 zig-zag first overshoot (deg)",
+            Maneuver::Zigzag,
+            "first_overshoot_deg",
+            Some(2.2),
+            Some(8.0),
+            None,
+        ),
+        row(
+            "servo ±30° step: rise time (s)",
+            Maneuver::Step,
+            "rise_time_s",
+            None,
+            None,
+            None,
+        ),
+        row(
+            "servo ±30° step: settling time (s)",
+            Maneuver::Step,
+            "settling_time_s",
+            None,
+            None,
+            None,
+        ),
+        row(
+            "forward run: mean electrical power (W)",
+            Maneuver::Surge,
+            "mean_power_w",
+            None,
+            None,
+            None,
+        ),
+        row(
+            "forward run: cost of transport (–)",
+            Maneuver::Surge,
+            "cost_of_transport",
+            None,
+            None,
+            None,
+        ),
+    ])
+}
+
+/// The comparison as a Markdown table.
+#[must_use]
+pub fn markdown(rows: &[SeedRow]) -> String {
+    let f = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |x| format!("{x:.3}"));
+    let mut s = String::from("| quantity | Seed, tendon | model, tendon | Seed, propeller | model, propeller | Seed's ordering holds |\n|---|---|---|---|---|---|\n");
+    for r in rows {
+        let ord = r.ordering.map_or_else(
+            || "–".to_string(),
+            |(what, ok)| format!("{what}: {}", if ok { "yes" } else { "NO" }),
+        );
+        s.push_str(&format!(
+            "| {} | {} | {:.3} | {} | {:.3} | {} |\n",
+            r.quantity,
+            f(r.seed_tendon),
+            r.ours_tendon,
+            f(r.seed_propeller),
+            r.ours_propeller,
+            ord
+        ));
+    }
+    s
+}

@@ -1,0 +1,344 @@
+//! End-to-end tests of `robosalmon simulate` through the real binary: a successful run writes
+//! every output; each bad input gives a one-line error naming the file, key and value, exits
+//! non-zero and writes nothing.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn robosalmon(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_robosalmon"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+fn default_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data/vehicles")
+        .join(format!("{name}.toml"))
+}
+
+/// Runs a failing command and returns its single stderr line, after checking that the exit
+/// status is non-zero and that the output folder was not created.
+fn fails(args: &[&str], out: &Path) -> String {
+    let o = robosalmon(args);
+    assert!(!o.status.success(), "expected failure for {args:?}");
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    assert!(!out.exists(), "output folder written on failure");
+    let parent = out.parent().unwrap();
+    let leftovers: Vec<_> = std::fs::read_dir(parent)
+        .unwrap()
+        .filter_map(Result::ok)
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary folder left behind");
+    err
+}
+
+#[test]
+fn simulate_writes_metrics_trajectory_and_plots() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (vehicle, maneuver, keys) in [
+        (
+            "tendon",
+            "turn",
+            &["steady_turn_radius_m", "tactical_diameter_m"][..],
+        ),
+        (
+            "propeller",
+            "zigzag",
+            &["first_overshoot_deg", "first_overshoot_pct"][..],
+        ),
+        (
+            "tendon",
+            "surge",
+            &["max_surge_speed_m_s", "steady_surge_speed_m_s"][..],
+        ),
+        (
+            "propeller",
+            "step",
+            &["rise_time_s", "overshoot_pct", "settling_time_s"][..],
+        ),
+    ] {
+        let out = tmp.path().join(format!("{vehicle}-{maneuver}"));
+        let o = robosalmon(&[
+            "simulate",
+            "--vehicle",
+            vehicle,
+            "--maneuver",
+            maneuver,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stdout = String::from_utf8(o.stdout).unwrap();
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap())
+                .unwrap();
+        assert_eq!(json["maneuver"], maneuver);
+        assert!(json["vehicle"].as_str().unwrap().contains("RoboSalmon"));
+        for key in keys {
+            let v = json["metrics"][key]
+                .as_f64()
+                .unwrap_or_else(|| panic!("{key} missing or not finite"));
+            assert!(v.is_finite());
+            assert!(stdout.contains(key), "table lacks {key}");
+        }
+        let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+        let header = csv.lines().next().unwrap();
+        for col in [
+            "t_s",
+            "x_m",
+            "y_m",
+            "psi_rad",
+            "u_m_s",
+            "servo_rad",
+            "fin_tip_y_m",
+            "power_w",
+        ] {
+            assert!(header.split(',').any(|c| c == col), "missing column {col}");
+        }
+        assert!(csv.lines().count() > 100);
+        assert!(
+            std::fs::metadata(out.join("trajectory.parquet"))
+                .unwrap()
+                .len()
+                > 1000
+        );
+        let mut plots = vec!["servo_angle", "surge_speed", "track", "heading"];
+        if vehicle == "tendon" {
+            plots.extend(["fin_tip_amplitude", "fin_angle"]);
+        }
+        for p in plots {
+            for ext in ["png", "svg"] {
+                let f = out.join(format!("{p}.{ext}"));
+                assert!(
+                    std::fs::metadata(&f)
+                        .map(|m| m.len() > 1000)
+                        .unwrap_or(false),
+                    "missing plot {}",
+                    f.display()
+                );
+            }
+        }
+        // The resolved vehicle file runs again as a vehicle file.
+        assert!(out.join("vehicle.toml").exists());
+    }
+}
+
+#[test]
+fn resolved_vehicle_file_reproduces_the_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let a = tmp.path().join("a");
+    let b = tmp.path().join("b");
+    let o = robosalmon(&[
+        "simulate",
+        "--vehicle",
+        "propeller",
+        "--maneuver",
+        "surge",
+        "--set",
+        "hull.surge_drag_coefficient=0.2",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = robosalmon(&[
+        "simulate",
+        "--vehicle",
+        a.join("vehicle.toml").to_str().unwrap(),
+        "--maneuver",
+        "surge",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ja: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("metrics.json")).unwrap()).unwrap();
+    let jb: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(ja["metrics"], jb["metrics"], "same file, same numbers");
+}
+
+#[test]
+fn unknown_key_names_file_line_and_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(default_file("tendon"))
+        .unwrap()
+        .replace("[hull]\n", "[hull]\nhull_colour = 3\n");
+    let file = tmp.path().join("bad.toml");
+    std::fs::write(&file, &text).unwrap();
+    let out = tmp.path().join("out");
+    let err = fails(
+        &[
+            "simulate",
+            "--vehicle",
+            file.to_str().unwrap(),
+            "--maneuver",
+            "surge",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &out,
+    );
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("hull_colour"))
+        .unwrap()
+        + 1;
+    assert!(err.contains(&format!("bad.toml:{line}:")), "{err}");
+    assert!(err.contains("unknown field `hull_colour`"), "{err}");
+}
+
+#[test]
+fn non_physical_values_name_the_key_and_value() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    for (set, key, value) in [
+        ("hull.mass_kg=-7", "hull.mass_kg", "-7"),
+        ("hull.semi_major_m=0", "hull.semi_major_m", "0"),
+        ("tail.fin_span_m=0.9", "tail.fin_span_m", "0.9"),
+        ("sim.dt_vehicle_s=0.0123", "sim.dt_vehicle_s", "0.0123"),
+    ] {
+        let err = fails(
+            &[
+                "simulate",
+                "--vehicle",
+                "tendon",
+                "--maneuver",
+                "turn",
+                "--set",
+                set,
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            &out,
+        );
+        assert!(err.contains("tendon.toml"), "{err}");
+        assert!(err.contains(&format!("`{key}` = {value}")), "{err}");
+    }
+}
+
+#[test]
+fn set_on_a_missing_key_is_an_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let err = fails(
+        &[
+            "simulate",
+            "--vehicle",
+            "propeller",
+            "--maneuver",
+            "turn",
+            "--set",
+            "rudder.chord_m=0.05",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &out,
+    );
+    assert!(
+        err.contains("propeller.toml") && err.contains("rudder.chord_m"),
+        "{err}"
+    );
+    let err = fails(
+        &[
+            "simulate",
+            "--vehicle",
+            "propeller",
+            "--maneuver",
+            "turn",
+            "--set",
+            "rudder.area_m2=big",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &out,
+    );
+    assert!(err.contains("rudder.area_m2=big"), "{err}");
+}
+
+#[test]
+fn a_diverging_simulation_is_reported_not_written() {
+    // An absurd drag coefficient makes the surge equation stiff far beyond the RK4 stability
+    // limit at the default step: the state overflows and the run must stop with an error.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let err = fails(
+        &[
+            "simulate",
+            "--vehicle",
+            "tendon",
+            "--maneuver",
+            "surge",
+            "--set",
+            "hull.surge_drag_coefficient=1e7",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &out,
+    );
+    assert!(
+        err.contains("tendon.toml") && err.contains("non-finite"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_bad_propeller_table_names_row_and_column() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(
+        tmp.path().join("thrust.csv"),
+        "rpm,thrust_n\n0,0\n1000,0.2\n1500,\n",
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(default_file("propeller")).unwrap();
+    let text: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("table = ") {
+                "table = \"thrust.csv\"\ntorque_per_thrust_m = 0.005".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let file = tmp.path().join("p.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = tmp.path().join("out");
+    let err = fails(
+        &[
+            "simulate",
+            "--vehicle",
+            file.to_str().unwrap(),
+            "--maneuver",
+            "surge",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &out,
+    );
+    assert!(
+        err.contains("thrust.csv: row 3, column `thrust_n`"),
+        "{err}"
+    );
+    // The same file with the cell filled is a valid measured table and runs.
+    std::fs::write(
+        tmp.path().join("thrust.csv"),
+        "rpm,thrust_n\n0,0\n1000,0.2\n1500,0.45\n2000,0.8\n",
+    )
+    .unwrap();
+    let o = robosalmon(&[
+        "simulate",
+        "--vehicle",
+        file.to_str().unwrap(),
+        "--maneuver",
+        "surge",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -1,0 +1,188 @@
+//! Physics invariants of the assembled vehicles (house style R14.3).
+//!
+//! * A neutrally buoyant vehicle with no input stays exactly where it is.
+//! * With damping and restoring switched off, the hull conserves kinetic energy ½ νᵀMν: a
+//!   skew-symmetric C(ν) does no work (Fossen 2021 §3.1), so any drift beyond the RK4 error
+//!   would expose a wrong Coriolis matrix such as the Seed's printed eq. 6.
+//! * M is symmetric positive definite for every valid design.
+//! * A mirrored steer gives a mirrored turn; a centred tail gives no mean yaw drift.
+
+use approx::assert_relative_eq;
+use robosalmon::config::{Model, VehicleConfig};
+use robosalmon::math::{rk4_step, Eta, Nu, Tau};
+use robosalmon::model::hull::{Environment, Hull};
+use robosalmon::model::vehicle::{Input, Vehicle};
+use robosalmon::sim::{simulate, Trajectory};
+
+fn load(name: &str, sets: &[&str]) -> VehicleConfig {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    VehicleConfig::load(name, &sets).expect("default vehicle loads")
+}
+
+fn run(cfg: &VehicleConfig, t_end: f64, input: Input) -> Trajectory {
+    match &cfg.model {
+        Model::Tendon(v) => simulate(v.as_ref(), &cfg.sim, t_end, |_, _, _| input),
+        Model::Propeller(v) => simulate(v.as_ref(), &cfg.sim, t_end, |_, _, _| input),
+    }
+    .expect("simulation runs")
+}
+
+/// Mean of `f` over the samples with t in [from_s, end): a whole number of beat periods when
+/// both ends are whole seconds (one sample more would bias the mean of a 1 Hz oscillation).
+fn mean_over(traj: &Trajectory, from_s: f64, f: impl Fn(usize) -> f64) -> f64 {
+    let end = traj.t_s.last().copied().unwrap_or(0.0) - 1e-9;
+    let idx: Vec<usize> = (0..traj.len())
+        .filter(|&i| traj.t_s[i] >= from_s - 1e-9 && traj.t_s[i] < end)
+        .collect();
+    idx.iter().map(|&i| f(i)).sum::<f64>() / idx.len() as f64
+}
+
+#[test]
+fn no_input_gives_no_motion() {
+    for name in ["tendon", "propeller"] {
+        // Exactly neutral buoyancy, so that g(η) vanishes identically at rest.
+        let mass = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.30 * 0.075 * 0.075;
+        let cfg = load(name, &[&format!("hull.mass_kg={mass}")]);
+        let traj = run(&cfg, 20.0, Input::default());
+        for i in 0..traj.len() {
+            // No force anywhere: the state must stay at zero up to round-off.
+            assert!(
+                traj.eta[i].norm() < 1e-9 && traj.nu[i].norm() < 1e-9,
+                "{name}: moved at t = {}",
+                traj.t_s[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn undamped_hull_conserves_kinetic_energy() {
+    let cfg = load(
+        "tendon",
+        &[
+            "hull.surge_drag_coefficient=0",
+            "hull.cross_flow_drag_coefficient=0",
+            "hull.roll_damping_ratio=0",
+            "hull.pitch_damping_ratio=0",
+        ],
+    );
+    let Model::Tendon(v) = &cfg.model else {
+        unreachable!()
+    };
+    let mut p = v.hull.p;
+    p.cg_below_cb_m = 0.0;
+    let mass = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * p.semi_major_m * p.semi_minor_m.powi(2);
+    p.mass_kg = mass;
+    let strips = robosalmon::model::tendon_vehicle::tail_strips(&v.p.tail, -p.semi_major_m);
+    let hull = Hull::build(
+        &p,
+        &Environment {
+            water_density_kg_m3: 1000.0,
+        },
+        &strips,
+        1.0,
+    )
+    .unwrap();
+    let energy = |nu: &Nu| 0.5 * nu.dot(&(hull.M * nu));
+    let mut x = nalgebra::SVector::<f64, 12>::zeros();
+    let nu0 = Nu::new(0.4, -0.1, 0.05, 0.3, -0.2, 0.25);
+    x.fixed_rows_mut::<6>(6).copy_from(&nu0);
+    let e0 = energy(&nu0);
+    for _ in 0..10_000 {
+        x = rk4_step(&x, 1e-3, |s| {
+            let eta: Eta = s.fixed_rows::<6>(0).into_owned();
+            let nu: Nu = s.fixed_rows::<6>(6).into_owned();
+            let mut d = nalgebra::SVector::<f64, 12>::zeros();
+            d.fixed_rows_mut::<6>(0)
+                .copy_from(&robosalmon::sim::kinematics(&eta, &nu));
+            d.fixed_rows_mut::<6>(6)
+                .copy_from(&hull.acceleration(&eta, &nu, &Tau::zeros()));
+            d
+        });
+    }
+    let nu: Nu = x.fixed_rows::<6>(6).into_owned();
+    // RK4 at 1 ms over 10 s on motions with rates ≈ 1 rad/s: energy error O(h⁴) ≈ 1e-10.
+    assert_relative_eq!(energy(&nu), e0, max_relative = 1e-8);
+}
+
+#[test]
+fn mass_matrix_is_positive_definite_across_designs() {
+    for (a, b, span, link) in [
+        (0.25, 0.06, 0.06, 0.015),
+        (0.30, 0.075, 0.12, 0.025),
+        (0.40, 0.09, 0.18, 0.035),
+    ] {
+        let cfg = load(
+            "tendon",
+            &[
+                &format!("hull.semi_major_m={a}"),
+                &format!("hull.semi_minor_m={b}"),
+                &format!("tail.fin_span_m={span}"),
+                &format!("tail.fin_area_m2={}", 0.6 * span * 0.08),
+                &format!("tail.link_length_m={link}"),
+            ],
+        );
+        let Model::Tendon(v) = &cfg.model else {
+            unreachable!()
+        };
+        let m = v.hull.M;
+        assert_relative_eq!(m, m.transpose(), epsilon = 1e-14);
+        assert!(m.symmetric_eigenvalues().iter().all(|&e| e > 0.0));
+    }
+}
+
+#[test]
+fn mirrored_steer_gives_a_mirrored_turn() {
+    for name in ["tendon", "propeller"] {
+        let cfg = load(name, &[]);
+        let port = run(
+            &cfg,
+            40.0,
+            Input {
+                throttle: 1.0,
+                steer: -1.0,
+                ..Input::default()
+            },
+        );
+        let stbd = run(
+            &cfg,
+            40.0,
+            Input {
+                throttle: 1.0,
+                steer: 1.0,
+                ..Input::default()
+            },
+        );
+        let r_port = mean_over(&port, 20.0, |i| port.nu[i][5]);
+        let r_stbd = mean_over(&stbd, 20.0, |i| stbd.nu[i][5]);
+        assert!(
+            r_stbd > 0.0,
+            "{name}: positive steer must turn to starboard"
+        );
+        // The tail beat starts with the same phase in both runs and the propeller torque rolls
+        // the hull one way only, so the mirror is exact only up to those: 1 %.
+        assert_relative_eq!(r_port, -r_stbd, max_relative = 0.01);
+    }
+}
+
+#[test]
+fn centred_tail_gives_no_mean_yaw_drift() {
+    let cfg = load("tendon", &[]);
+    let traj = run(
+        &cfg,
+        60.0,
+        Input {
+            throttle: 1.0,
+            ..Input::default()
+        },
+    );
+    let r_bar = mean_over(&traj, 30.0, |i| traj.nu[i][5]);
+    let u_bar = mean_over(&traj, 30.0, |i| traj.nu[i][0]);
+    // The mean yaw rate of a symmetric stroke must vanish; 1e-4 rad/s is 0.2° over 30 s.
+    assert!(r_bar.abs() < 1e-4, "mean yaw rate {r_bar} rad/s");
+    assert!(u_bar > 0.1);
+    let Model::Tendon(v) = &cfg.model else {
+        unreachable!()
+    };
+    assert!(v.oscillation_period_s(1.0).is_some());
+}

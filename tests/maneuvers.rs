@@ -1,0 +1,162 @@
+//! Manoeuvre-level checks: the convergence study behind the default step sizes, the Seed's
+//! three orderings, the agreement of the two turning-radius estimators, and the servo's
+//! frequency limit emerging from the motor model.
+
+use approx::assert_relative_eq;
+use robosalmon::config::{Model, VehicleConfig};
+use robosalmon::maneuver::{Maneuver, Metrics};
+use robosalmon::model::vehicle::Input;
+use robosalmon::sim::simulate;
+
+fn load(name: &str) -> VehicleConfig {
+    VehicleConfig::load(name, &[]).expect("default vehicle loads")
+}
+
+fn metric(m: &Metrics, key: &str) -> f64 {
+    m.list()
+        .into_iter()
+        .find(|(k, _)| *k == key)
+        .map(|(_, v)| v)
+        .unwrap_or_else(|| panic!("no metric {key}"))
+}
+
+/// The headline metrics of each manoeuvre (the ones named in the README's table).
+fn headline(which: Maneuver) -> &'static [&'static str] {
+    match which {
+        Maneuver::Step => &["rise_time_s", "overshoot_pct", "settling_time_s"],
+        Maneuver::Surge => &[
+            "max_surge_speed_m_s",
+            "steady_surge_speed_m_s",
+            "time_to_90pct_s",
+            "mean_power_w",
+            "cost_of_transport",
+        ],
+        Maneuver::Turn => &[
+            "steady_turn_radius_m",
+            "steady_turn_radius_speed_m",
+            "advance_m",
+            "transfer_m",
+            "tactical_diameter_m",
+        ],
+        Maneuver::Zigzag => &[
+            "first_overshoot_deg",
+            "initial_turning_time_s",
+            "time_to_check_yaw_s",
+        ],
+    }
+}
+
+/// Convergence study: halving both step sizes changes every headline metric by less than 1 %.
+/// The scale of an overshoot angle is the 20° switch heading (an overshoot near zero has no
+/// meaningful relative change; 1 % of it would be 0.002°); the servo overshoot in % is
+/// compared in percentage points of the step for the same reason.
+#[test]
+fn halving_both_steps_changes_every_headline_metric_by_less_than_one_percent() {
+    for name in ["tendon", "propeller"] {
+        let cfg = load(name);
+        let fine = cfg.sim.halved();
+        for which in Maneuver::ALL {
+            let (coarse, _) = cfg.run(which).unwrap();
+            let (finer, _) = cfg.run_with(which, &fine).unwrap();
+            for key in headline(which) {
+                let (a, b) = (metric(&coarse, key), metric(&finer, key));
+                let scale = match *key {
+                    "first_overshoot_deg" => b.abs().max(cfg.maneuvers.zigzag.heading_deg),
+                    "overshoot_pct" => 100.0,
+                    _ => b.abs(),
+                };
+                let change = (a - b).abs() / scale;
+                assert!(
+                    change < 0.01,
+                    "{name} {}: {key} {a} (default) vs {b} (halved): {:.2} %",
+                    which.name(),
+                    100.0 * change
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_seed_orderings_hold_with_the_default_vehicles() {
+    let (tendon, propeller) = (load("tendon"), load("propeller"));
+    let get = |cfg: &VehicleConfig, m: Maneuver, key: &str| metric(&cfg.run(m).unwrap().0, key);
+    // Seed §4.1: the propeller vehicle is faster at maximum input.
+    assert!(
+        get(&propeller, Maneuver::Surge, "max_surge_speed_m_s")
+            > get(&tendon, Maneuver::Surge, "max_surge_speed_m_s")
+    );
+    assert!(
+        get(&propeller, Maneuver::Surge, "steady_surge_speed_m_s")
+            > get(&tendon, Maneuver::Surge, "steady_surge_speed_m_s")
+    );
+    // Seed §4.2: the tendon vehicle turns tighter (1.08 m vs 1.33 m).
+    assert!(
+        get(&tendon, Maneuver::Turn, "steady_turn_radius_m")
+            < get(&propeller, Maneuver::Turn, "steady_turn_radius_m")
+    );
+    // Seed §4.3: the tendon vehicle overshoots less in the 20/20 zig-zag (11 % vs 40 %).
+    assert!(
+        get(&tendon, Maneuver::Zigzag, "first_overshoot_pct")
+            < get(&propeller, Maneuver::Zigzag, "first_overshoot_pct")
+    );
+}
+
+#[test]
+fn the_two_turning_radius_estimators_agree_within_two_percent() {
+    for name in ["tendon", "propeller"] {
+        let (m, _) = load(name).run(Maneuver::Turn).unwrap();
+        let (fit, speed) = (
+            metric(&m, "steady_turn_radius_m"),
+            metric(&m, "steady_turn_radius_speed_m"),
+        );
+        assert_relative_eq!(fit, speed, max_relative = 0.02);
+        // Tactical diameter ≈ twice the steady radius plus the entry transient (IMO context).
+        assert!(metric(&m, "tactical_diameter_m") > 1.5 * fit);
+    }
+}
+
+#[test]
+fn servo_step_matches_the_seed_figure_three_timescale() {
+    // physics.md §2.1: the ±30° step should settle in roughly 0.1–0.15 s (0.18 s/60°).
+    for name in ["tendon", "propeller"] {
+        let (m, _) = load(name).run(Maneuver::Step).unwrap();
+        let settle = metric(&m, "settling_time_s");
+        assert!((0.08..0.2).contains(&settle), "{name}: settling {settle} s");
+        assert!(metric(&m, "rise_time_s") < settle);
+        assert!(metric(&m, "overshoot_pct") < 10.0);
+    }
+}
+
+/// The ≈ 1 Hz / ±45° limit is not imposed: it comes from the servo's voltage, back-EMF and the
+/// tendon load (physics.md §2.1: a ±45° sinusoid at 1 Hz needs 85 % of the no-load speed). The
+/// arm follows the ±45° command at 0.5 Hz, only just at 1 Hz, and falls well short at 1.5 Hz.
+#[test]
+fn the_tail_servo_amplitude_limit_emerges_from_the_motor_model() {
+    let amplitude_at = |freq_hz: f64| {
+        let cfg =
+            VehicleConfig::load("tendon", &[format!("drive.max_tail_freq_hz={freq_hz}")]).unwrap();
+        let Model::Tendon(v) = &cfg.model else {
+            unreachable!()
+        };
+        let traj = simulate(v.as_ref(), &cfg.sim, 12.0, |_, _, _| Input {
+            throttle: 1.0,
+            ..Input::default()
+        })
+        .unwrap();
+        traj.channels
+            .iter()
+            .zip(&traj.t_s)
+            .filter(|(_, t)| **t > 6.0)
+            .map(|(c, _)| c.servo_rad.abs())
+            .fold(0.0, f64::max)
+            .to_degrees()
+    };
+    let (slow, nominal, fast) = (amplitude_at(0.5), amplitude_at(1.0), amplitude_at(1.5));
+    assert!(slow > 44.0, "0.5 Hz amplitude {slow}°");
+    assert!(
+        nominal < slow && nominal > 35.0,
+        "1 Hz amplitude {nominal}°"
+    );
+    assert!(fast < 0.85 * 45.0, "1.5 Hz amplitude {fast}°");
+}
