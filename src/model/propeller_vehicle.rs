@@ -254,32 +254,24 @@ impl Vehicle for PropellerVehicle {
             vs,
             nu[1] + self.p.rudder.x_m * nu[5],
         );
+        // Cruciform stabiliser: the vertical pair sees v + x r, the horizontal pair w − x q.
         let st = &self.p.stabiliser;
-        let g = rudder::lifting_surface_force(
-            st.area_m2,
-            st.aspect_ratio,
-            st.x_m,
-            self.p.rudder.zero_lift_drag_coefficient,
-            self.p.rudder.oswald_efficiency,
-            rho,
-            self.stabiliser_stall_rad,
-            0.0,
-            nu[0],
-            nu[1] + st.x_m * nu[5],
-        );
-        // The horizontal pair of the cruciform stabiliser, in the vertical plane.
-        let h = rudder::lifting_surface_force(
-            st.area_m2,
-            st.aspect_ratio,
-            st.x_m,
-            self.p.rudder.zero_lift_drag_coefficient,
-            self.p.rudder.oswald_efficiency,
-            rho,
-            self.stabiliser_stall_rad,
-            0.0,
-            nu[0],
-            nu[2] - st.x_m * nu[4],
-        );
+        let fin = |lateral_m_s: f64| {
+            rudder::lifting_surface_force(
+                st.area_m2,
+                st.aspect_ratio,
+                st.x_m,
+                self.p.rudder.zero_lift_drag_coefficient,
+                self.p.rudder.oswald_efficiency,
+                rho,
+                self.stabiliser_stall_rad,
+                0.0,
+                nu[0],
+                lateral_m_s,
+            )
+        };
+        let g = fin(nu[1] + st.x_m * nu[5]);
+        let h = fin(nu[2] - st.x_m * nu[4]);
         let mut t = avg.tau;
         t[0] += f[0] + g[0] + h[0];
         t[1] += f[1] + g[1];

@@ -61,6 +61,9 @@ pub fn metrics_json(cfg: &VehicleConfig, which: Maneuver, metrics: &Metrics) -> 
     })
 }
 
+/// Length of the window of the actuator plots (s).
+const ACTUATOR_WINDOW_S: f64 = 5.0;
+
 /// The Seed's figures for one run.
 fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(), String> {
     let cols = table::trajectory_columns(traj);
@@ -72,7 +75,16 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
     };
     let t = get("t_s");
     let deg = |v: Vec<f64>| v.into_iter().map(f64::to_degrees).collect::<Vec<f64>>();
-    let (cmd, servo) = (deg(get("servo_cmd_rad")), deg(get("servo_rad")));
+    // The actuator plots show the last `ACTUATOR_WINDOW_S` of a long run, as the Seed's Fig. 5
+    // does: a minute of 1 Hz beats is a solid band.
+    let t_end = t.last().copied().unwrap_or(0.0);
+    let k0 = t.partition_point(|&x| x < t_end - ACTUATOR_WINDOW_S);
+    let window = |v: Vec<f64>| v[k0..].to_vec();
+    let tw = window(t.clone());
+    let (cmd, servo) = (
+        window(deg(get("servo_cmd_rad"))),
+        window(deg(get("servo_rad"))),
+    );
     render(
         &Figure {
             title: "Servo angle",
@@ -81,13 +93,13 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
             series: vec![
                 Series {
                     label: "command",
-                    x: &t,
+                    x: &tw,
                     y: &cmd,
                     dashed: true,
                 },
                 Series {
                     label: "output",
-                    x: &t,
+                    x: &tw,
                     y: &servo,
                     dashed: false,
                 },
@@ -98,7 +110,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
         "servo_angle",
     )?;
     if tail {
-        let tip = get("fin_tip_y_m");
+        let tip = window(get("fin_tip_y_m"));
         render(
             &Figure {
                 title: "Caudal fin tip amplitude",
@@ -106,7 +118,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
                 y_label: "fin-tip lateral position (m)",
                 series: vec![Series {
                     label,
-                    x: &t,
+                    x: &tw,
                     y: &tip,
                     dashed: false,
                 }],
@@ -115,7 +127,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
             dir,
             "fin_tip_amplitude",
         )?;
-        let ang = deg(get("fin_angle_rad"));
+        let ang = window(deg(get("fin_angle_rad")));
         render(
             &Figure {
                 title: "Caudal fin angle",
@@ -123,7 +135,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
                 y_label: "fin angle to centreline (deg)",
                 series: vec![Series {
                     label,
-                    x: &t,
+                    x: &tw,
                     y: &ang,
                     dashed: false,
                 }],
