@@ -154,8 +154,28 @@ pub fn uniform_bend_tip(
     bend_rad: f64,
     bend_rate_rad_s: f64,
 ) -> TipKinematics {
+    let (sh, ch) = (bend_rad / (2.0 * p.joints as f64)).sin_cos();
+    uniform_bend_tip_from_half_joint(p, root_x_m, bend_rad, sh, ch, bend_rate_rad_s)
+}
+
+/// [`uniform_bend_tip`] from sin and cos of half a joint angle, θ_i/2 = Θ/2n, which the tendon
+/// geometry gives without a transcendental call (sin(Θ/2n) = ΔL/(2n b_t)); the joint angle's
+/// own sine and cosine follow by the double-angle formulas.
+#[inline]
+#[must_use]
+pub fn uniform_bend_tip_from_half_joint(
+    p: &TailParams,
+    root_x_m: f64,
+    bend_rad: f64,
+    sin_half_joint: f64,
+    cos_half_joint: f64,
+    bend_rate_rad_s: f64,
+) -> TipKinematics {
     let n = p.joints as f64;
-    let (sd, cd) = (bend_rad / n).sin_cos();
+    let (sd, cd) = (
+        2.0 * sin_half_joint * cos_half_joint,
+        1.0 - 2.0 * sin_half_joint * sin_half_joint,
+    );
     let (mut c, mut s) = (1.0f64, 0.0f64);
     let (mut x0, mut y0, mut dx0, mut dy0) = (0.0, 0.0, 0.0, 0.0);
     for k in 1..=p.joints {
@@ -181,7 +201,7 @@ pub fn uniform_bend_tip(
         angle_rate_rad_s: bend_rate_rad_s,
         sin_angle: s,
         cos_angle: c,
-        cos_half_joint: (0.5 * (1.0 + cd)).sqrt(),
+        cos_half_joint,
     }
 }
 

@@ -48,15 +48,17 @@ pub fn displacement_m(arm_radius_m: f64, arm_angle_rad: f64) -> f64 {
     arm_radius_m * arm_angle_rad.sin()
 }
 
-/// Total tail bend Θ = Σθ_i (rad) produced by tendon displacement ΔL over `n_joints` joints.
-/// The argument of asin is clamped at ±1 (the tail folded to its geometric limit).
+/// sin(θ_i/2) = ΔL/(2n b_t), clamped at ±1 (the tail folded to its geometric limit).
+#[inline]
+#[must_use]
+pub fn half_joint_sin(displacement_m: f64, offset_m: f64, n_joints: usize) -> f64 {
+    (displacement_m / (2.0 * n_joints as f64 * offset_m)).clamp(-1.0, 1.0)
+}
+
+/// Total tail bend Θ = Σθ_i = 2n asin(ΔL/(2n b_t)) (rad) over `n_joints` joints.
 #[must_use]
 pub fn total_bend_rad(displacement_m: f64, offset_m: f64, n_joints: usize) -> f64 {
-    let n = n_joints as f64;
-    2.0 * n
-        * (displacement_m / (2.0 * n * offset_m))
-            .clamp(-1.0, 1.0)
-            .asin()
+    2.0 * n_joints as f64 * half_joint_sin(displacement_m, offset_m, n_joints).asin()
 }
 
 /// dΘ/dφ = r cos φ / (b_t cos(Θ/2n)), the transmission ratio from arm angle to total bend

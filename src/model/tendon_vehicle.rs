@@ -217,7 +217,8 @@ impl TendonVehicle {
         offset + amp * (2.0 * std::f64::consts::PI * f * t_s).sin()
     }
 
-    /// Tail kinematics for servo state `s`.
+    /// Tail kinematics for servo state `s`: one `sin_cos` and one `asin`. The half-joint angle
+    /// comes straight from the chord relation sin(Θ/2n) = ΔL/(2n b_t) (`tendon.rs`).
     #[inline]
     #[must_use]
     pub fn tail_state(&self, s: &ServoState) -> TailState {
@@ -227,15 +228,21 @@ impl TendonVehicle {
             self.p.tail.joints,
         );
         let (sin_arm, cos_arm) = s.angle_rad.sin_cos();
-        let bend = tendon::total_bend_rad(r * sin_arm, b, n);
-        // cos(Θ/2n) is needed for the rate, before the tip recurrence (which also returns it).
-        let chj = tendon::half_joint_cos(bend, n);
-        let rate =
-            tendon::bend_per_arm_angle(r, b, cos_arm, chj) * self.servo.output_speed_rad_s(s);
+        let sh = tendon::half_joint_sin(r * sin_arm, b, n);
+        let ch = (1.0 - sh * sh).sqrt();
+        let bend = 2.0 * n as f64 * sh.asin();
+        let rate = tendon::bend_per_arm_angle(r, b, cos_arm, ch) * self.servo.output_speed_rad_s(s);
         TailState {
             bend_rad: bend,
             cos_arm,
-            tip: tail::uniform_bend_tip(&self.p.tail, self.root_x_m, bend, rate),
+            tip: tail::uniform_bend_tip_from_half_joint(
+                &self.p.tail,
+                self.root_x_m,
+                bend,
+                sh,
+                ch,
+                rate,
+            ),
         }
     }
 }
