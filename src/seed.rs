@@ -97,7 +97,7 @@ pub fn compare() -> Result<Vec<SeedRow>, LoadError> {
             Some(("tendon less", |a, b| a < b)),
         ),
         row(
-            "20/20 zig-zag first overshoot (deg)",
+            "20/20 zig-zag first overshoot (deg; Seed: its % × 20°/100)",
             Maneuver::Zigzag,
             "first_overshoot_deg",
             Some(2.2),
