@@ -5,7 +5,28 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn robosalmon(args: &[&str]) -> Output {
+/// `simulate --vehicle V --maneuver M --out OUT [--set S]...` as arguments.
+fn simulate_args(vehicle: &str, maneuver: &str, out: &Path, sets: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "simulate",
+        "--vehicle",
+        vehicle,
+        "--maneuver",
+        maneuver,
+        "--out",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    a.push(out.to_string_lossy().into_owned());
+    for s in sets {
+        a.push("--set".into());
+        a.push(s.to_string());
+    }
+    a
+}
+
+fn robosalmon(args: &[String]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_robosalmon"))
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -21,7 +42,7 @@ fn default_file(name: &str) -> PathBuf {
 
 /// Runs a failing command and returns its single stderr line, after checking that the exit
 /// status is non-zero and that the output folder was not created.
-fn fails(args: &[&str], out: &Path) -> String {
+fn fails(args: &[String], out: &Path) -> String {
     let o = robosalmon(args);
     assert!(!o.status.success(), "expected failure for {args:?}");
     let err = String::from_utf8(o.stderr).unwrap();
@@ -63,15 +84,7 @@ fn simulate_writes_metrics_trajectory_and_plots() {
         ),
     ] {
         let out = tmp.path().join(format!("{vehicle}-{maneuver}"));
-        let o = robosalmon(&[
-            "simulate",
-            "--vehicle",
-            vehicle,
-            "--maneuver",
-            maneuver,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let o = robosalmon(&simulate_args(vehicle, maneuver, &out, &[]));
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let stdout = String::from_utf8(o.stdout).unwrap();
         let json: serde_json::Value =
@@ -133,27 +146,19 @@ fn resolved_vehicle_file_reproduces_the_run() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a");
     let b = tmp.path().join("b");
-    let o = robosalmon(&[
-        "simulate",
-        "--vehicle",
+    let o = robosalmon(&simulate_args(
         "propeller",
-        "--maneuver",
         "surge",
-        "--set",
-        "hull.surge_drag_coefficient=0.2",
-        "--out",
-        a.to_str().unwrap(),
-    ]);
+        &a,
+        &["hull.surge_drag_coefficient=0.2"],
+    ));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = robosalmon(&[
-        "simulate",
-        "--vehicle",
+    let o = robosalmon(&simulate_args(
         a.join("vehicle.toml").to_str().unwrap(),
-        "--maneuver",
         "surge",
-        "--out",
-        b.to_str().unwrap(),
-    ]);
+        &b,
+        &[],
+    ));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let ja: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("metrics.json")).unwrap()).unwrap();
@@ -172,15 +177,7 @@ fn unknown_key_names_file_line_and_key() {
     std::fs::write(&file, &text).unwrap();
     let out = tmp.path().join("out");
     let err = fails(
-        &[
-            "simulate",
-            "--vehicle",
-            file.to_str().unwrap(),
-            "--maneuver",
-            "surge",
-            "--out",
-            out.to_str().unwrap(),
-        ],
+        &simulate_args(file.to_str().unwrap(), "surge", &out, &[]),
         &out,
     );
     let line = text
@@ -202,20 +199,7 @@ fn non_physical_values_name_the_key_and_value() {
         ("tail.fin_span_m=0.9", "tail.fin_span_m", "0.9"),
         ("sim.dt_vehicle_s=0.0123", "sim.dt_vehicle_s", "0.0123"),
     ] {
-        let err = fails(
-            &[
-                "simulate",
-                "--vehicle",
-                "tendon",
-                "--maneuver",
-                "turn",
-                "--set",
-                set,
-                "--out",
-                out.to_str().unwrap(),
-            ],
-            &out,
-        );
+        let err = fails(&simulate_args("tendon", "turn", &out, &[set]), &out);
         assert!(err.contains("tendon.toml"), "{err}");
         assert!(err.contains(&format!("`{key}` = {value}")), "{err}");
     }
@@ -226,17 +210,7 @@ fn set_on_a_missing_key_is_an_error() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     let err = fails(
-        &[
-            "simulate",
-            "--vehicle",
-            "propeller",
-            "--maneuver",
-            "turn",
-            "--set",
-            "rudder.chord_m=0.05",
-            "--out",
-            out.to_str().unwrap(),
-        ],
+        &simulate_args("propeller", "turn", &out, &["rudder.chord_m=0.05"]),
         &out,
     );
     assert!(
@@ -244,17 +218,7 @@ fn set_on_a_missing_key_is_an_error() {
         "{err}"
     );
     let err = fails(
-        &[
-            "simulate",
-            "--vehicle",
-            "propeller",
-            "--maneuver",
-            "turn",
-            "--set",
-            "rudder.area_m2=big",
-            "--out",
-            out.to_str().unwrap(),
-        ],
+        &simulate_args("propeller", "turn", &out, &["rudder.area_m2=big"]),
         &out,
     );
     assert!(err.contains("rudder.area_m2=big"), "{err}");
@@ -267,17 +231,12 @@ fn a_diverging_simulation_is_reported_not_written() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     let err = fails(
-        &[
-            "simulate",
-            "--vehicle",
+        &simulate_args(
             "tendon",
-            "--maneuver",
             "surge",
-            "--set",
-            "hull.surge_drag_coefficient=1e7",
-            "--out",
-            out.to_str().unwrap(),
-        ],
+            &out,
+            &["hull.surge_drag_coefficient=1e7"],
+        ),
         &out,
     );
     assert!(
@@ -310,15 +269,7 @@ fn a_bad_propeller_table_names_row_and_column() {
     std::fs::write(&file, text).unwrap();
     let out = tmp.path().join("out");
     let err = fails(
-        &[
-            "simulate",
-            "--vehicle",
-            file.to_str().unwrap(),
-            "--maneuver",
-            "surge",
-            "--out",
-            out.to_str().unwrap(),
-        ],
+        &simulate_args(file.to_str().unwrap(), "surge", &out, &[]),
         &out,
     );
     assert!(
@@ -331,14 +282,6 @@ fn a_bad_propeller_table_names_row_and_column() {
         "rpm,thrust_n\n0,0\n1000,0.2\n1500,0.45\n2000,0.8\n",
     )
     .unwrap();
-    let o = robosalmon(&[
-        "simulate",
-        "--vehicle",
-        file.to_str().unwrap(),
-        "--maneuver",
-        "surge",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = robosalmon(&simulate_args(file.to_str().unwrap(), "surge", &out, &[]));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
