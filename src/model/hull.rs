@@ -149,6 +149,13 @@ pub struct Strip {
 
 /// Lamb's k-factors (k₁ surge, k₂ sway/heave, k′ pitch/yaw) of a prolate spheroid with
 /// semi-axes a > b (Fossen 1994 §2.4; MSS `imlay61.m`; physics.md §3.3).
+///
+/// Lamb's classic table at L/D = 5 gives k₁ = 0.059, k₂ = 0.894, k′ = 0.700:
+///
+/// ```
+/// let (k1, k2, kp) = robosalmon::model::hull::lamb_k_factors(0.5, 0.1);
+/// assert!((k1 - 0.0591).abs() < 1e-4 && (k2 - 0.8943).abs() < 1e-4 && (kp - 0.6999).abs() < 1e-4);
+/// ```
 #[must_use]
 pub fn lamb_k_factors(a_m: f64, b_m: f64) -> (f64, f64, f64) {
     let e = (1.0 - (b_m / a_m).powi(2)).sqrt();

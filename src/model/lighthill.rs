@@ -15,6 +15,13 @@
 //! The vehicle's own surge, sway and yaw enter through V (computed by the vehicle).
 
 /// Virtual mass per unit length at the trailing edge, m = β (π/4) ρ s² (kg/m).
+///
+/// The baseline fin of physics.md §2.4.5 (s = 0.12 m, β = 1, fresh water) has m = 11.3 kg/m:
+///
+/// ```
+/// let m = robosalmon::model::lighthill::virtual_mass_kg_per_m(1000.0, 0.12, 1.0);
+/// assert!((m - 11.31).abs() < 0.01);
+/// ```
 #[must_use]
 pub fn virtual_mass_kg_per_m(rho_kg_m3: f64, span_m: f64, beta: f64) -> f64 {
     beta * std::f64::consts::FRAC_PI_4 * rho_kg_m3 * span_m * span_m
