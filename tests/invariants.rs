@@ -9,7 +9,7 @@
 
 use approx::assert_relative_eq;
 use robosalmon::config::{Model, VehicleConfig};
-use robosalmon::math::{rk4_step, Eta, Nu, Tau};
+use robosalmon::math::{rk4_step, Nu, Tau};
 use robosalmon::model::hull::{Environment, Hull};
 use robosalmon::model::vehicle::{Input, Vehicle};
 use robosalmon::sim::{simulate, Trajectory};
@@ -90,14 +90,7 @@ fn undamped_hull_conserves_kinetic_energy() {
     let e0 = energy(&nu0);
     for _ in 0..10_000 {
         x = rk4_step(&x, 1e-3, |s| {
-            let eta: Eta = s.fixed_rows::<6>(0).into_owned();
-            let nu: Nu = s.fixed_rows::<6>(6).into_owned();
-            let mut d = nalgebra::SVector::<f64, 12>::zeros();
-            d.fixed_rows_mut::<6>(0)
-                .copy_from(&robosalmon::sim::kinematics(&eta, &nu));
-            d.fixed_rows_mut::<6>(6)
-                .copy_from(&hull.acceleration(&eta, &nu, &Tau::zeros()));
-            d
+            robosalmon::sim::state_rate(&hull, s, &Tau::zeros())
         });
     }
     let nu: Nu = x.fixed_rows::<6>(6).into_owned();

@@ -190,11 +190,10 @@ impl TendonVehicleParams {
     }
 }
 
-/// Tail state derived from the servo: bend and trailing-edge kinematics.
+/// Tail state derived from the servo: arm cosine and trailing-edge kinematics (the bend Θ
+/// is `tip.angle_rad`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TailState {
-    /// Total bend Θ (rad).
-    pub bend_rad: f64,
     /// cos φ of the servo arm.
     pub cos_arm: f64,
     /// Trailing-edge kinematics.
@@ -233,7 +232,6 @@ impl TendonVehicle {
         let bend = 2.0 * n as f64 * sh.asin();
         let rate = tendon::bend_per_arm_angle(r, b, cos_arm, ch) * self.servo.output_speed_rad_s(s);
         TailState {
-            bend_rad: bend,
             cos_arm,
             tip: tail::uniform_bend_tip_from_half_joint(
                 &self.p.tail,

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check, positive, ParamError, SimError};
 use crate::math::{rk4_step, rzyx, tzyx, Eta, Nu, Tau, Vector3};
+use crate::model::hull::Hull;
 use crate::model::vehicle::{Channels, FastOut, Input, Vehicle};
 
 /// Step sizes of the two loops.
@@ -145,6 +146,20 @@ pub fn kinematics(eta: &Eta, nu: &Nu) -> Eta {
     Eta::new(p.x, p.y, p.z, a.x, a.y, a.z)
 }
 
+/// Rate of the 12-state vehicle vector x = [η; ν]: [J(η)ν; ν̇] with ν̇ from the hull under
+/// the external force `tau`.
+#[inline]
+#[must_use]
+pub fn state_rate(hull: &Hull, x: &SVector<f64, 12>, tau: &Tau) -> SVector<f64, 12> {
+    let eta: Eta = x.fixed_rows::<6>(0).into_owned();
+    let nu: Nu = x.fixed_rows::<6>(6).into_owned();
+    let mut d = SVector::<f64, 12>::zeros();
+    d.fixed_rows_mut::<6>(0).copy_from(&kinematics(&eta, &nu));
+    d.fixed_rows_mut::<6>(6)
+        .copy_from(&hull.acceleration(&eta, &nu, tau));
+    d
+}
+
 /// Runs the multirate simulation from rest at the origin for `t_end_s`, asking `control` for
 /// the demand at the start of every vehicle step (it sees t, η and ν).
 ///
@@ -196,14 +211,8 @@ pub fn simulate<V: Vehicle>(
         avg.scale(1.0 / substeps as f64);
 
         x = rk4_step(&x, h, |s| {
-            let eta: Eta = s.fixed_rows::<6>(0).into_owned();
             let nu: Nu = s.fixed_rows::<6>(6).into_owned();
-            let tau = vehicle.tau(&nu, &avg);
-            let mut d = SVector::<f64, 12>::zeros();
-            d.fixed_rows_mut::<6>(0).copy_from(&kinematics(&eta, &nu));
-            d.fixed_rows_mut::<6>(6)
-                .copy_from(&hull.acceleration(&eta, &nu, &tau));
-            d
+            state_rate(hull, s, &vehicle.tau(&nu, &avg))
         });
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return Err(SimError::NonFinite {
