@@ -74,6 +74,31 @@ enum Cmd {
         #[arg(long, default_value_t = 1.0)]
         noise: f64,
     },
+    /// Compare vehicle files through the manoeuvres: figures, metrics and parameters in
+    /// `report.html` and `report.md`.
+    Compare {
+        /// Vehicle files (or `tendon`, `propeller`), two or more for a comparison.
+        #[arg(required = true, num_args = 1..)]
+        vehicles: Vec<String>,
+        /// Labels, one per vehicle (default: the file stems).
+        #[arg(long, value_delimiter = ',')]
+        labels: Vec<String>,
+        /// Manoeuvres (default: all four).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        maneuvers: Vec<Maneuver>,
+        /// Show the Seed's numbers and findings beside the model's.
+        #[arg(long)]
+        seed_reference: bool,
+        /// Output folder (default `reports/compare-<stems>/`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Rebuild `report.html` and `report.md` of a finished output folder from its stored
+    /// tables, without simulating.
+    Report {
+        /// The output folder of `run`, `compare` or a comparison file.
+        dir: PathBuf,
+    },
     /// Run every manoeuvre of both default vehicles and print the results beside the Seed's.
     SeedCheck,
     /// Real-time factor of each manoeuvre on one core.
@@ -133,6 +158,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             seed,
             noise,
         } => synth(&vehicle, &sets, &out, seed, noise),
+        Cmd::Compare {
+            vehicles,
+            labels,
+            maneuvers,
+            seed_reference,
+            out,
+        } => compare(&vehicles, labels, maneuvers, seed_reference, out),
+        Cmd::Report { dir } => {
+            let doc = robosalmon::report::build(&dir)?;
+            println!(
+                "rebuilt {} ({} figures) and report.md",
+                dir.join("report.html").display(),
+                doc.figures().len()
+            );
+            Ok(())
+        }
         Cmd::SeedCheck => {
             let rows = robosalmon::seed::compare()?;
             print!("{}", robosalmon::seed::markdown(&rows));
@@ -179,6 +220,94 @@ impl robosalmon::study::Progress for Bar {
     fn finish(&self) {
         self.0.finish_and_clear();
     }
+}
+
+fn compare(
+    vehicles: &[String],
+    labels: Vec<String>,
+    maneuvers: Vec<Maneuver>,
+    seed_reference: bool,
+    out: Option<PathBuf>,
+) -> anyhow::Result<()> {
+    use robosalmon::report::compare::{self, Entry, Setup};
+    if !labels.is_empty() && labels.len() != vehicles.len() {
+        anyhow::bail!(
+            "--labels: {} labels for {} vehicles",
+            labels.len(),
+            vehicles.len()
+        );
+    }
+    let labels = compare::unique_labels(if labels.is_empty() {
+        vehicles.iter().map(|v| compare::default_label(v)).collect()
+    } else {
+        labels
+    });
+    let mut entries = Vec::new();
+    for (v, l) in vehicles.iter().zip(labels) {
+        entries.push(Entry::new(l, VehicleConfig::load(v, &[])?));
+    }
+    let stems: Vec<String> = vehicles.iter().map(|v| compare::default_label(v)).collect();
+    let dir = out.unwrap_or_else(|| PathBuf::from(format!("reports/compare-{}", stems.join("-"))));
+    let setup = Setup {
+        name: format!("compare {}", stems.join(", ")),
+        description: String::new(),
+        maneuvers: if maneuvers.is_empty() {
+            Maneuver::ALL.to_vec()
+        } else {
+            maneuvers
+        },
+        seed_reference,
+    };
+    comparison(&dir, &setup, &entries)
+}
+
+fn comparison(
+    dir: &std::path::Path,
+    setup: &robosalmon::report::compare::Setup,
+    entries: &[robosalmon::report::compare::Entry],
+) -> anyhow::Result<()> {
+    let t0 = std::time::Instant::now();
+    let doc = robosalmon::report::compare::run(dir, setup, entries)?;
+    let (stored, _) = robosalmon::report::compare::load(dir)?;
+    let mut s = format!(
+        "{}: {} vehicles × {} manoeuvres\n",
+        setup.name,
+        entries.len(),
+        setup.maneuvers.len()
+    );
+    for m in &setup.maneuvers {
+        for k in m.metric_names() {
+            s.push_str(&format!("  {:<36}", format!("{}.{k}", m.name())));
+            for v in &stored.vehicles {
+                let x = v
+                    .runs
+                    .iter()
+                    .find(|r| r.maneuver == *m)
+                    .and_then(|r| r.metrics.get(*k).copied().flatten());
+                s.push_str(&x.map_or_else(|| format!("{:>12}", "–"), |x| format!("{x:>12.4}")));
+            }
+            s.push('\n');
+        }
+    }
+    for v in &stored.vehicles {
+        for r in &v.runs {
+            if let Some(e) = &r.error {
+                s.push_str(&format!(
+                    "warning: {} — {}: {e}\n",
+                    v.label,
+                    r.maneuver.name()
+                ));
+            }
+        }
+    }
+    s.push_str(&format!(
+        "wrote {} ({} figures) and report.md in {:.1} s\n",
+        dir.join("report.html").display(),
+        doc.figures().len(),
+        t0.elapsed().as_secs_f64()
+    ));
+    print!("{s}");
+    Ok(())
 }
 
 fn synth(
@@ -325,6 +454,11 @@ fn run_study(
     match kind.as_deref() {
         Some("identify") => return identify(path, out, drop_invalid),
         Some("suite") => return suite(path, &text, out, jobs, budget),
+        Some("comparison") => {
+            let (setup, entries, default_out) =
+                robosalmon::report::compare::load_file(path, &text)?;
+            return comparison(&out.unwrap_or(default_out), &setup, &entries);
+        }
         _ => {}
     }
     let study = Study::load_with_budget(path, budget)?;

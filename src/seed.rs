@@ -3,7 +3,7 @@
 //! steady turning radius (1.08 m tendon, 1.33 m propeller) and the 20/20 zig-zag overshoot
 //! (≈ 11 % and ≈ 40 %, read as 100 × overshoot angle / 20°, physics.md §8.2).
 
-use crate::config::VehicleConfig;
+use crate::config::{VehicleConfig, VehicleKind};
 use crate::error::LoadError;
 use crate::maneuver::{Maneuver, Metrics};
 
@@ -161,3 +161,99 @@ pub fn markdown(rows: &[SeedRow]) -> String {
     }
     s
 }
+
+/// A number the Seed reports for one of its vehicles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeedValue {
+    /// The vehicle it belongs to.
+    pub kind: VehicleKind,
+    /// Metric key `maneuver.metric`.
+    pub metric: &'static str,
+    /// Description with unit.
+    pub quantity: &'static str,
+    /// The Seed's value.
+    pub value: f64,
+    /// Where the Seed gives it.
+    pub source: &'static str,
+}
+
+/// Every number the Seed reports (§4; overshoots read as 100 × angle / 20°, physics.md §8.2).
+pub const SEED_VALUES: [SeedValue; 6] = [
+    SeedValue {
+        kind: VehicleKind::Tendon,
+        metric: "turn.steady_turn_radius_m",
+        quantity: "steady turning radius (m)",
+        value: 1.08,
+        source: "§4, turning circle (Fig. 9)",
+    },
+    SeedValue {
+        kind: VehicleKind::Tendon,
+        metric: "zigzag.first_overshoot_pct",
+        quantity: "20/20 zig-zag overshoot (%)",
+        value: 11.0,
+        source: "§4, zig-zag (Fig. 10): ≈ 11 %",
+    },
+    SeedValue {
+        kind: VehicleKind::Tendon,
+        metric: "zigzag.first_overshoot_deg",
+        quantity: "20/20 zig-zag overshoot (deg; Seed: its % × 20°/100)",
+        value: 2.2,
+        source: "derived from ≈ 11 %",
+    },
+    SeedValue {
+        kind: VehicleKind::Propeller,
+        metric: "turn.steady_turn_radius_m",
+        quantity: "steady turning radius (m)",
+        value: 1.33,
+        source: "§4, turning circle (Fig. 9)",
+    },
+    SeedValue {
+        kind: VehicleKind::Propeller,
+        metric: "zigzag.first_overshoot_pct",
+        quantity: "20/20 zig-zag overshoot (%)",
+        value: 40.0,
+        source: "§4, zig-zag (Fig. 10): ≈ 40 %",
+    },
+    SeedValue {
+        kind: VehicleKind::Propeller,
+        metric: "zigzag.first_overshoot_deg",
+        quantity: "20/20 zig-zag overshoot (deg; Seed: its % × 20°/100)",
+        value: 8.0,
+        source: "derived from ≈ 40 %",
+    },
+];
+
+/// A finding of the Seed: an ordering of one metric between its two vehicles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SeedClaim {
+    /// The finding in words.
+    pub claim: &'static str,
+    /// Metric key `maneuver.metric`.
+    pub metric: &'static str,
+    /// The tendon-drive vehicle's value is the smaller one.
+    pub tendon_smaller: bool,
+}
+
+/// The Seed's findings (§4 and its conclusions).
+pub const SEED_CLAIMS: [SeedClaim; 4] = [
+    SeedClaim {
+        claim: "the propeller vehicle is faster (maximum surge speed)",
+        metric: "surge.max_surge_speed_m_s",
+        tendon_smaller: true,
+    },
+    SeedClaim {
+        claim: "the tendon-drive vehicle turns tighter (steady radius)",
+        metric: "turn.steady_turn_radius_m",
+        tendon_smaller: true,
+    },
+    SeedClaim {
+        claim: "the tendon-drive vehicle overshoots less in the 20/20 zig-zag",
+        metric: "zigzag.first_overshoot_pct",
+        tendon_smaller: true,
+    },
+    SeedClaim {
+        claim: "the tendon-drive vehicle completes the change of heading faster (time to the first 20°)",
+        metric: "zigzag.initial_turning_time_s",
+        tendon_smaller: true,
+    },
+];

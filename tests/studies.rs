@@ -1,37 +1,14 @@
 //! End-to-end tests of `robosalmon run`: every shipped example study at a reduced budget,
 //! thread-count determinism, resume after SIGKILL, and the bad-input errors.
 
+#[allow(dead_code)] // not every test file uses every helper
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_robosalmon"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn robosalmon(args: &[&str]) -> Output {
-    bin().args(args).output().expect("the binary runs")
-}
-
-fn study(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("studies")
-        .join(format!("{name}.toml"))
-        .to_string_lossy()
-        .into_owned()
-}
-
-fn run_ok(args: &[&str]) -> String {
-    let o = robosalmon(args);
-    assert!(
-        o.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
-}
+use common::cli::{bin, robosalmon, run_ok, study};
 
 /// The evaluations table without the wall-time column (the one thing that may differ).
 fn table_without_wall_time(dir: &Path) -> Vec<String> {

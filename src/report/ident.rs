@@ -7,10 +7,15 @@ use std::path::Path;
 use polars::prelude::*;
 use serde_json::json;
 
-use super::plots::{render, Figure, Series};
+use super::compare::{self, Entry, Setup};
+use super::doc::{num, Block, Doc};
+use super::plots::{render, render_matrix, Figure, Series, REFERENCE};
+use super::study::f64_column;
 use super::table::{write_csv, write_parquet};
+use super::{werr, write_doc, ReportError};
 use crate::ident::data::Channel;
 use crate::ident::{FitResult, Identification};
+use crate::maneuver::Maneuver;
 use crate::study::{write_atomic, StudyError};
 
 fn err(path: &Path, e: impl std::fmt::Display) -> StudyError {
@@ -202,108 +207,393 @@ pub fn write_identification(
     });
     let text = serde_json::to_string_pretty(&summary).map_err(|e| err(dir, e))?;
     write_atomic(&dir.join("summary.json"), (text + "\n").as_bytes())?;
-    // plots: measured vs simulated
-    for (run, m) in id.runs.iter().zip(&sim) {
-        for &(ch, _) in &id.channels {
-            let (Some(y), Some(f)) = (run.measured.get(&ch), m.get(&ch)) else {
-                continue;
-            };
-            let (label, k) = unit_of(ch);
-            let ys: Vec<f64> = y.iter().map(|v| v * k).collect();
-            let fs: Vec<f64> = f.iter().map(|v| v * k).collect();
-            let res: Vec<f64> = y
+    // The initial vehicle against the fitted one on every manoeuvre, then the report.
+    let initial = id.vehicle(&id.initial).map_err(|e| err(dir, e))?;
+    let prov = Some(initial.path.clone());
+    let mut a = Entry::new("initial", initial);
+    a.provenance_file.clone_from(&prov);
+    let mut b = Entry::new("fitted", cfg);
+    b.provenance_file = prov;
+    for (i, q) in id.file.parameters.iter().enumerate() {
+        b.notes.insert(
+            q.key.clone(),
+            format!(
+                "fitted by `{}`: {} ± {} (95 %)",
+                id.file.name,
+                num(th[i], 5),
+                num(u.ci95[i], 2)
+            ),
+        );
+    }
+    let setup = Setup {
+        name: id.file.name.clone(),
+        description: format!("initial against fitted vehicle of `{}`", id.file.name),
+        maneuvers: Maneuver::ALL.to_vec(),
+        seed_reference: false,
+    };
+    compare::run_tables(&dir.join("comparison"), &setup, &[a, b]).map_err(|e| err(dir, e))?;
+    build(dir).map_err(|e| err(dir, e))?;
+    Ok(())
+}
+
+/// The strings of array `key` of a JSON object (empty when missing).
+fn strings(v: &serde_json::Value, key: &str) -> Vec<String> {
+    v.get(key)
+        .and_then(|v| v.as_array())
+        .map(|a| {
+            a.iter()
+                .filter_map(|x| x.as_str().map(str::to_string))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn channel_unit(name: &str) -> (String, f64) {
+    Channel::ALL.iter().find(|c| c.name() == name).map_or_else(
+        || (name.to_string(), 1.0),
+        |&c| {
+            let (l, k) = unit_of(c);
+            (l.to_string(), k)
+        },
+    )
+}
+
+/// Builds `report.html` and `report.md` of a finished identification folder from its stored
+/// tables (`summary.json`, `parameters.csv`, `residuals.parquet`, `comparison/`), rendering
+/// its figures (fit overlays, residuals, profiles, correlations) beside them.
+///
+/// # Errors
+/// A [`ReportError`] naming the missing or malformed file.
+#[allow(clippy::too_many_lines)]
+pub fn build(dir: &Path) -> Result<Doc, ReportError> {
+    let p = dir.join("summary.json");
+    let text = std::fs::read_to_string(&p).map_err(|e| werr(&p, e))?;
+    let sum: serde_json::Value = serde_json::from_str(&text).map_err(|e| werr(&p, e))?;
+    let p = dir.join("residuals.parquet");
+    let f = std::fs::File::open(&p).map_err(|e| werr(&p, e))?;
+    let df = ParquetReader::new(f).finish().map_err(|e| werr(&p, e))?;
+    let g = |k: &str| {
+        sum.get(k)
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or(f64::NAN)
+    };
+    let name = sum
+        .get("study")
+        .and_then(|v| v.as_str())
+        .unwrap_or("identification")
+        .to_string();
+    let mut doc = Doc::new(format!("{name}: identification"));
+    let runs = strings(&sum, "runs");
+    doc.push(Block::Para(format!(
+        "Bounded Levenberg–Marquardt fit of the model to {} measured run(s) ({}), multi-start; 95 % intervals from s²(JᵀJ)⁻¹ with Student-t quantiles, and profile-likelihood intervals.",
+        runs.len(),
+        runs.join(", ")
+    )));
+    let int = |k: &str| {
+        sum.get(k)
+            .and_then(serde_json::Value::as_u64)
+            .map_or_else(|| "–".into(), |x| x.to_string())
+    };
+    doc.push(Block::Table {
+        caption: "Fit".into(),
+        head: vec![String::new(), String::new()],
+        rows: vec![
+            vec!["weighted cost ½Σ(r/σ)²".into(), num(g("cost"), 4)],
+            vec![
+                "reduced χ² (s²; ≈ 1 when the stated σ are right)".into(),
+                num(g("reduced_chi2"), 4),
+            ],
+            vec!["degrees of freedom".into(), int("dof")],
+            vec!["condition number of JᵀJ".into(), num(g("condition_jtj"), 3)],
+            vec!["Levenberg–Marquardt iterations".into(), int("iterations")],
+            vec!["simulations".into(), int("evaluations")],
+            vec!["rows dropped (--drop-invalid)".into(), int("rows_dropped")],
+            vec!["wall-clock time (s)".into(), num(g("wall_time_s"), 2)],
+        ],
+    });
+    // Parameters with their intervals.
+    let params = sum
+        .get("parameters")
+        .and_then(|v| v.as_array())
+        .cloned()
+        .unwrap_or_default();
+    let pc = dir.join("parameters.csv");
+    let ptext = std::fs::read_to_string(&pc).map_err(|e| werr(&pc, e))?;
+    let mut rows = Vec::new();
+    for line in ptext.lines().skip(1) {
+        let c: Vec<&str> = line.split(',').collect();
+        if c.len() < 10 {
+            continue;
+        }
+        let v = |i: usize| c[i].parse::<f64>().unwrap_or(f64::NAN);
+        rows.push(vec![
+            format!("`{}`", c[0]),
+            num(v(5), 4),
+            num(v(1), 5),
+            num(v(2), 2),
+            format!("[{}, {}]", num(v(3), 5), num(v(4), 5)),
+            if v(8).is_finite() || v(9).is_finite() {
+                format!("[{}, {}]", num(v(8), 5), num(v(9), 5))
+            } else {
+                "–".into()
+            },
+            format!("[{}, {}]", num(v(6), 4), num(v(7), 4)),
+        ]);
+    }
+    doc.push(Block::Table {
+        caption: "Parameters: estimates and 95 % intervals".into(),
+        head: [
+            "parameter",
+            "initial",
+            "estimate",
+            "standard error",
+            "95 % interval (linearised)",
+            "95 % interval (profile)",
+            "bounds",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    });
+    if let Some(ch) = sum.get("channels").and_then(|v| v.as_object()) {
+        doc.push(Block::Table {
+            caption: "Residuals per channel".into(),
+            head: [
+                "channel",
+                "samples",
+                "σ stated (SI)",
+                "RMSE (SI)",
+                "RMSE / σ",
+                "R²",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: ch
                 .iter()
-                .zip(f)
-                .map(|(a, b)| crate::ident::model::residual(ch, *b, *a) * k)
-                .collect();
-            render(
-                &Figure {
-                    title: &format!("{}: {label}", run.id),
-                    x_label: "t (s)",
-                    y_label: label,
-                    series: vec![
-                        Series {
-                            label: "measured",
-                            x: &run.t_s,
-                            y: &ys,
-                            dashed: false,
-                            markers: true,
-                        },
-                        Series {
-                            label: "fitted model",
-                            x: &run.t_s,
-                            y: &fs,
-                            dashed: false,
-                            markers: false,
-                        },
-                    ],
-                    equal_aspect: false,
-                },
-                dir,
-                &format!("fit_{}_{}", run.id.replace(['.', ' '], "_"), ch.name()),
-            )
-            .map_err(|e| err(dir, e))?;
-            render(
-                &Figure {
-                    title: &format!("{}: residual of {label}", run.id),
-                    x_label: "t (s)",
-                    y_label: &format!("model − measured, {label}"),
-                    series: vec![Series {
-                        label: "",
-                        x: &run.t_s,
-                        y: &res,
-                        dashed: false,
-                        markers: true,
-                    }],
-                    equal_aspect: false,
-                },
-                dir,
-                &format!("residual_{}_{}", run.id.replace(['.', ' '], "_"), ch.name()),
-            )
-            .map_err(|e| err(dir, e))?;
+                .map(|(k, v)| {
+                    let f = |n: &str| {
+                        v.get(n)
+                            .and_then(serde_json::Value::as_f64)
+                            .unwrap_or(f64::NAN)
+                    };
+                    vec![
+                        format!("`{k}`"),
+                        num(f("samples"), 0),
+                        num(f("sigma_si"), 4),
+                        num(f("rmse_si"), 4),
+                        num(f("rmse_si") / f("sigma_si"), 3),
+                        num(f("r2"), 4),
+                    ]
+                })
+                .collect(),
+        });
+    }
+    let warnings = strings(&sum, "warnings");
+    if warnings.is_empty() {
+        doc.push(Block::Para(
+            "No identifiability warnings (bounds, |ρ| > 0.95, ill-conditioning, SE ≥ |θ|).".into(),
+        ));
+    } else {
+        doc.push(Block::Para("Identifiability warnings:".into()));
+        doc.push(Block::List(warnings));
+    }
+    if let Some(fe) = sum.get("first_estimate") {
+        if let Some(s) = fe
+            .get("thrust_scale_n_s2")
+            .and_then(serde_json::Value::as_f64)
+        {
+            let k = fe
+                .get("effective_drag_kg_per_m")
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(f64::NAN);
+            let m = fe
+                .get("surge_mass_kg_assumed")
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(f64::NAN);
+            doc.push(Block::Para(format!(
+                "First estimate (Clarabel, sign-constrained linear least squares on the integral surge equation, m + m_a = {} kg assumed): thrust scale {} N·s², effective drag {} kg/m.",
+                num(m, 3), num(s, 4), num(k, 4)
+            )));
         }
     }
-    let labels: Vec<String> = id.file.parameters.iter().map(|q| q.key.clone()).collect();
-    let corr: Vec<Vec<f64>> = (0..id.n_params())
-        .map(|i| (0..id.n_params()).map(|j| u.correlation[(i, j)]).collect())
-        .collect();
-    super::plots::render_matrix(
-        "parameter correlation at the optimum",
-        &labels,
-        &corr,
-        dir,
-        "correlation",
-    )
-    .map_err(|e| err(dir, e))?;
-    for p in &fit.profiles {
-        let limit = vec![3.84; p.grid.len()];
-        render(
+    doc.push(Block::Heading(2, "Figures".into()));
+    let run_col: Vec<String> = df
+        .column("run_id")
+        .and_then(|c| c.str().cloned())
+        .map(|a| a.iter().map(|x| x.unwrap_or("").to_string()).collect())
+        .unwrap_or_default();
+    let ch_col: Vec<String> = df
+        .column("channel")
+        .and_then(|c| c.str().cloned())
+        .map(|a| a.iter().map(|x| x.unwrap_or("").to_string()).collect())
+        .unwrap_or_default();
+    let (t, meas, model, res) = (
+        f64_column(&df, "t_s"),
+        f64_column(&df, "measured_si"),
+        f64_column(&df, "model_si"),
+        f64_column(&df, "residual_over_sigma"),
+    );
+    let mut pairs: Vec<(String, String)> = Vec::new();
+    for (r, c) in run_col.iter().zip(&ch_col) {
+        if !pairs.iter().any(|(a, b)| a == r && b == c) {
+            pairs.push((r.clone(), c.clone()));
+        }
+    }
+    let e = |x: String| werr(dir, x);
+    for (r, c) in &pairs {
+        let rows: Vec<usize> = (0..df.height())
+            .filter(|&i| run_col[i] == *r && ch_col[i] == *c)
+            .collect();
+        let (label, k) = channel_unit(c);
+        let tx: Vec<f64> = rows.iter().map(|&i| t[i]).collect();
+        let ym: Vec<f64> = rows.iter().map(|&i| meas[i] * k).collect();
+        let yf: Vec<f64> = rows.iter().map(|&i| model[i] * k).collect();
+        let yr: Vec<f64> = rows.iter().map(|&i| res[i]).collect();
+        let stem = format!("fit_{}_{c}", r.replace(['.', ' '], "_"));
+        let svg = render(
             &Figure {
-                title: &format!("profile likelihood: {}", p.key),
-                x_label: &p.key,
-                y_label: "Δχ² (others re-fitted)",
+                title: &format!("{r}: {label}"),
+                x_label: "t (s)",
+                y_label: &label,
                 series: vec![
                     Series {
-                        label: "profile",
-                        x: &p.grid,
-                        y: &p.delta_chi2,
+                        label: "measured",
+                        x: &tx,
+                        y: &ym,
                         dashed: false,
-                        markers: false,
+                        markers: true,
+                        color: Some(0),
                     },
                     Series {
-                        label: "95 % (3.84)",
-                        x: &p.grid,
-                        y: &limit,
-                        dashed: true,
+                        label: "fitted model",
+                        x: &tx,
+                        y: &yf,
+                        dashed: false,
                         markers: false,
+                        color: Some(1),
                     },
                 ],
                 equal_aspect: false,
             },
             dir,
-            &format!("profile_{}", p.key.replace('.', "_")),
+            &stem,
         )
-        .map_err(|e| err(dir, e))?;
+        .map_err(e)?;
+        doc.push(Block::Figure {
+            stem,
+            svg,
+            caption: format!("Run `{r}`: measured `{c}` and the fitted model."),
+        });
+        let stem = format!("residual_{}_{c}", r.replace(['.', ' '], "_"));
+        let svg = render(
+            &Figure {
+                title: &format!("{r}: residual of {label}"),
+                x_label: "t (s)",
+                y_label: "(model − measured) / σ",
+                series: vec![Series {
+                    label: "",
+                    x: &tx,
+                    y: &yr,
+                    dashed: false,
+                    markers: true,
+                    color: Some(0),
+                }],
+                equal_aspect: false,
+            },
+            dir,
+            &stem,
+        )
+        .map_err(e)?;
+        doc.push(Block::Figure { stem, svg, caption: format!("Run `{r}`: residuals of `{c}` in units of the stated σ (white noise within ±2 when the model fits).") });
     }
-    Ok(())
+    // Correlation matrix and profiles from summary.json.
+    let labels: Vec<String> = params
+        .iter()
+        .filter_map(|p| p.get("key").and_then(|k| k.as_str()).map(str::to_string))
+        .collect();
+    let corr: Vec<Vec<f64>> = sum
+        .get("correlation")
+        .and_then(|v| v.as_array())
+        .map(|rows| {
+            rows.iter()
+                .map(|r| {
+                    r.as_array()
+                        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+                        .unwrap_or_default()
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    if !labels.is_empty() && corr.len() == labels.len() {
+        let svg = render_matrix("parameter correlations", &labels, &corr, dir, "correlation")
+            .map_err(e)?;
+        doc.push(Block::Figure { stem: "correlation".into(), svg, caption: "Correlations of the estimates (from s²(JᵀJ)⁻¹): |ρ| > 0.95 means the data constrain a combination, not each parameter.".into() });
+    }
+    for p in sum
+        .get("profiles")
+        .and_then(|v| v.as_array())
+        .cloned()
+        .unwrap_or_default()
+    {
+        let key = p
+            .get("key")
+            .and_then(|k| k.as_str())
+            .unwrap_or("")
+            .to_string();
+        let arr = |k: &str| -> Vec<f64> {
+            p.get(k)
+                .and_then(|v| v.as_array())
+                .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+                .unwrap_or_default()
+        };
+        let (grid, d) = (arr("grid"), arr("delta_chi2"));
+        let limit = vec![3.84; grid.len()];
+        let stem = format!("profile_{}", key.replace('.', "_"));
+        let svg = render(
+            &Figure {
+                title: &format!("profile likelihood: {key}"),
+                x_label: &key,
+                y_label: "Δχ² (others re-fitted)",
+                series: vec![
+                    Series {
+                        label: "profile",
+                        x: &grid,
+                        y: &d,
+                        dashed: false,
+                        markers: false,
+                        color: Some(0),
+                    },
+                    Series {
+                        label: "95 % (3.84)",
+                        x: &grid,
+                        y: &limit,
+                        dashed: true,
+                        markers: false,
+                        color: Some(REFERENCE),
+                    },
+                ],
+                equal_aspect: false,
+            },
+            dir,
+            &stem,
+        )
+        .map_err(e)?;
+        doc.push(Block::Figure { stem, svg, caption: format!("Profile of `{key}`: where the curve crosses 3.84 bounds the 95 % profile interval.") });
+    }
+    if dir.join("comparison").join("comparison.json").is_file() {
+        doc.push(Block::Heading(
+            2,
+            "Initial against fitted vehicle, every manoeuvre".into(),
+        ));
+        let (s, tr) = compare::load(&dir.join("comparison"))?;
+        compare::sections(dir, &s, &tr, &mut doc)?;
+    }
+    doc.push(Block::Heading(2, "Files".into()));
+    doc.push(Block::List(vec![
+        "`fit.toml`: the fitted vehicle file; `parameters.csv`: estimates, errors, intervals; `correlation.csv`".into(),
+        "`residuals.parquet` / `.csv`: measured, model and normalised residual per sample; `summary.json`: the fit's statistics".into(),
+        "`comparison/`: initial and fitted vehicle through every manoeuvre; `robosalmon report` on this folder rebuilds this report".into(),
+    ]));
+    write_doc(dir, &doc)?;
+    Ok(doc)
 }

@@ -1,7 +1,12 @@
-//! Output of a simulation run: `metrics.json`, the trajectory as CSV and Parquet, and the
-//! Seed's figures as PNG and SVG. Everything is written into a temporary sibling folder and
-//! renamed into place at the end, so a failure leaves no half-written output.
+//! Outputs and reports. A simulation run writes `metrics.json`, the trajectory as CSV and
+//! Parquet, and the Seed's figures as PNG and SVG; comparisons ([`compare`]), studies
+//! ([`study`]) and identifications ([`ident`]) write their tables and then `report.html` (one
+//! self-contained file) and `report.md`, built by [`build`] from the stored tables alone.
+//! Folders are written into a temporary sibling and renamed into place at the end, so a
+//! failure leaves no half-written output.
 
+pub mod compare;
+pub mod doc;
 pub mod ident;
 pub mod plots;
 pub mod study;
@@ -28,7 +33,7 @@ pub enum ReportError {
     },
 }
 
-fn werr(path: &Path, e: impl std::fmt::Display) -> ReportError {
+pub(crate) fn werr(path: &Path, e: impl std::fmt::Display) -> ReportError {
     ReportError::Write {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -99,6 +104,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
                     y: &cmd,
                     dashed: true,
                     markers: false,
+                    color: None,
                 },
                 Series {
                     label: "output",
@@ -106,6 +112,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
                     y: &servo,
                     dashed: false,
                     markers: false,
+                    color: None,
                 },
             ],
             equal_aspect: false,
@@ -126,6 +133,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
                     y: &tip,
                     dashed: false,
                     markers: false,
+                    color: None,
                 }],
                 equal_aspect: false,
             },
@@ -144,6 +152,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
                     y: &ang,
                     dashed: false,
                     markers: false,
+                    color: None,
                 }],
                 equal_aspect: false,
             },
@@ -163,6 +172,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
                 y: &u,
                 dashed: false,
                 markers: false,
+                color: None,
             }],
             equal_aspect: false,
         },
@@ -181,6 +191,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
                 y: &x,
                 dashed: false,
                 markers: false,
+                color: None,
             }],
             equal_aspect: true,
         },
@@ -199,6 +210,7 @@ fn figures(dir: &Path, traj: &Trajectory, label: &str, tail: bool) -> Result<(),
                 y: &psi,
                 dashed: false,
                 markers: false,
+                color: None,
             }],
             equal_aspect: false,
         },
@@ -219,18 +231,7 @@ pub fn write_simulation(
     metrics: &Metrics,
     traj: &Trajectory,
 ) -> Result<(), ReportError> {
-    let parent = dir
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
-    std::fs::create_dir_all(&parent).map_err(|e| werr(&parent, e))?;
-    let name = dir
-        .file_name()
-        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).map_err(|e| werr(&tmp, e))?;
-    let result = (|| {
+    atomic_dir(dir, |tmp| {
         let json = serde_json::to_string_pretty(&metrics_json(cfg, which, metrics))
             .map_err(|e| werr(dir, e))?;
         std::fs::write(tmp.join("metrics.json"), json + "\n")
@@ -243,15 +244,104 @@ pub fn write_simulation(
         table::write_parquet(&mut df, &tmp.join("trajectory.parquet"))
             .map_err(|e| werr(&tmp.join("trajectory.parquet"), e))?;
         let tail = matches!(cfg.kind(), crate::config::VehicleKind::Tendon);
-        figures(&tmp, traj, &cfg.name, tail).map_err(|e| werr(dir, e))?;
+        figures(tmp, traj, &cfg.name, tail).map_err(|e| werr(dir, e))?;
         Ok(())
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_dir_all(&tmp);
-        return Err(e);
+    })
+}
+
+/// Writes `report.html` and `report.md` of `doc` into `dir`, each atomically.
+///
+/// # Errors
+/// A [`ReportError`] naming the file.
+pub fn write_doc(dir: &Path, doc: &doc::Doc) -> Result<(), ReportError> {
+    for (name, text) in [("report.html", doc.html()), ("report.md", doc.markdown())] {
+        let p = dir.join(name);
+        let tmp = dir.join(format!(".{name}.tmp~"));
+        std::fs::write(&tmp, text).map_err(|e| werr(&p, e))?;
+        std::fs::rename(&tmp, &p).map_err(|e| werr(&p, e))?;
     }
+    Ok(())
+}
+
+/// Fills a temporary sibling of `dir` with `fill`, then replaces `dir` with it: `dir` is
+/// either the old folder or the complete new one.
+///
+/// # Errors
+/// What `fill` returns, or a [`ReportError`] naming the folder.
+pub fn atomic_dir<T>(
+    dir: &Path,
+    fill: impl FnOnce(&Path) -> Result<T, ReportError>,
+) -> Result<T, ReportError> {
+    let parent = dir
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    std::fs::create_dir_all(&parent).map_err(|e| werr(&parent, e))?;
+    let name = dir
+        .file_name()
+        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).map_err(|e| werr(&tmp, e))?;
+    let out = match fill(&tmp) {
+        Ok(v) => v,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&tmp);
+            return Err(e);
+        }
+    };
     if dir.exists() {
         std::fs::remove_dir_all(dir).map_err(|e| werr(dir, e))?;
     }
-    std::fs::rename(&tmp, dir).map_err(|e| werr(dir, e))
+    std::fs::rename(&tmp, dir).map_err(|e| werr(dir, e))?;
+    Ok(out)
+}
+
+/// What kind of output folder `dir` is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FolderKind {
+    /// A design comparison (`comparison.json`).
+    Comparison,
+    /// An optimisation or DOE study (`summary.json` of a study).
+    Study,
+    /// An identification (`summary.json` with `kind = "identify"`).
+    Identification,
+}
+
+/// Recognises an output folder by its stored tables.
+///
+/// # Errors
+/// A [`ReportError`] when `dir` holds none of them.
+pub fn folder_kind(dir: &Path) -> Result<FolderKind, ReportError> {
+    if dir.join("comparison.json").is_file() {
+        return Ok(FolderKind::Comparison);
+    }
+    let p = dir.join("summary.json");
+    let text = std::fs::read_to_string(&p).map_err(|_| {
+        werr(
+            dir,
+            "not a robosalmon output folder (it has neither comparison.json nor summary.json)",
+        )
+    })?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| werr(&p, e))?;
+    Ok(
+        if v.get("kind").and_then(|k| k.as_str()) == Some("identify") {
+            FolderKind::Identification
+        } else {
+            FolderKind::Study
+        },
+    )
+}
+
+/// Rebuilds the report (`report.html`, `report.md` and the figures) of a finished output
+/// folder from its stored tables, without simulating.
+///
+/// # Errors
+/// A [`ReportError`] naming the missing or malformed file.
+pub fn build(dir: &Path) -> Result<doc::Doc, ReportError> {
+    match folder_kind(dir)? {
+        FolderKind::Comparison => compare::build(dir),
+        FolderKind::Study => study::build(dir),
+        FolderKind::Identification => ident::build(dir),
+    }
 }

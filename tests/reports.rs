@@ -1,0 +1,335 @@
+//! End-to-end tests of the reports: the Seed's comparison (`run studies/seed_comparison.toml`),
+//! `compare`, the report of every study kind, `report DIR` rebuilding a report from the stored
+//! tables, and each report opened in headless Chromium (every figure drawn, no console error).
+
+#[allow(dead_code)] // not every test file uses every helper
+mod common;
+
+use std::path::Path;
+
+use common::cli::{robosalmon, run_ok, study};
+
+/// The ids of the report's figures, in order.
+fn figure_ids(html: &str) -> Vec<String> {
+    html.split("<figure id=\"")
+        .skip(1)
+        .map(|s| s.split('"').next().unwrap_or("").to_string())
+        .collect()
+}
+
+/// Checks a report folder: both files, the expected figures (inline in the HTML, as SVG files
+/// beside the Markdown), no NaN, no empty table cell, nothing fetched from a network, no script;
+/// then renders it in headless Chromium. Returns the HTML.
+fn check_report(dir: &Path, expected: &[&str]) -> String {
+    let html = std::fs::read_to_string(dir.join("report.html")).expect("report.html");
+    let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
+    let ids = figure_ids(&html);
+    for e in expected {
+        assert!(
+            ids.iter().any(|i| i == e),
+            "{}: figure {e} missing (has {ids:?})",
+            dir.display()
+        );
+    }
+    for id in &ids {
+        assert!(dir.join(format!("{id}.svg")).is_file(), "{id}.svg missing");
+        assert!(dir.join(format!("{id}.png")).is_file(), "{id}.png missing");
+        assert!(
+            md.contains(&format!("]({id}.svg)")),
+            "report.md does not link {id}"
+        );
+    }
+    for (name, text) in [("report.html", &html), ("report.md", &md)] {
+        assert!(!text.contains("NaN"), "{name} has NaN");
+        assert!(!text.contains("inf "), "{name} has inf");
+    }
+    assert!(!html.contains("<td></td>"), "an empty table cell");
+    assert!(!html.contains("<script"), "a script in a static report");
+    let without_ns = html.replace("http://www.w3.org/2000/svg", "");
+    assert!(
+        !without_ns.contains("http://") && !without_ns.contains("https://"),
+        "a network reference"
+    );
+    assert!(!html.contains(env!("CARGO_MANIFEST_DIR")), "a machine path");
+    if common::browser::require_chromium("reports").is_some() {
+        let r = common::browser::render_check(&dir.join("report.html")).unwrap();
+        assert_eq!(r.figures, ids.len(), "{r:?}");
+        assert_eq!(r.drawn, r.figures, "a figure is not drawn: {r:?}");
+        assert_eq!(r.broken_images, 0, "{r:?}");
+        assert!(r.console_errors.is_empty(), "{:?}", r.console_errors);
+    }
+    html
+}
+
+/// The value cells of the table row whose first cell is `key`.
+fn row<'a>(html: &'a str, key: &str) -> Vec<&'a str> {
+    let start = html
+        .find(&format!("<tr><td>{key}</td>"))
+        .or_else(|| html.find(&format!("<tr><td><code>{key}</code></td>")))
+        .unwrap_or_else(|| panic!("no row {key}"));
+    let end = html[start..].find("</tr>").unwrap() + start;
+    html[start..end]
+        .split("<td")
+        .skip(2)
+        .map(|c| {
+            let c = c.split_once('>').map_or(c, |x| x.1);
+            c.trim_end_matches("</td>")
+        })
+        .collect()
+}
+
+#[test]
+fn seed_comparison_writes_the_seeds_figures_and_numbers_and_rebuilds_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("seed");
+    let o = out.to_string_lossy().into_owned();
+    let stdout = run_ok(&["run", &study("seed_comparison"), "--out", &o]);
+    assert!(stdout.contains("report.html"), "{stdout}");
+    let html = check_report(
+        &out,
+        &[
+            "fig03_servo_step",
+            "fig05_tail_kinematics",
+            "fig08_surge_speed",
+            "fig09_turning_circle",
+            "fig10_zigzag",
+        ],
+    );
+    // Both vehicles' metrics in every manoeuvre's table, with a difference column.
+    let r = row(&html, "turn.steady_turn_radius_m");
+    assert_eq!(r.len(), 3, "{r:?}");
+    let tendon: f64 = r[0].parse().unwrap();
+    let prop: f64 = r[1].parse().unwrap();
+    approx::assert_relative_eq!(tendon, 1.08, max_relative = 0.05);
+    approx::assert_relative_eq!(prop, 1.33, max_relative = 0.05);
+    for k in [
+        "step.rise_time_s",
+        "surge.max_surge_speed_m_s",
+        "zigzag.first_overshoot_pct",
+        "turn.tactical_diameter_m",
+    ] {
+        let r = row(&html, k);
+        assert!(r.iter().all(|c| *c != "–"), "{k}: {r:?}");
+    }
+    // The Seed's numbers and findings, each with the model's value.
+    assert!(html.contains(
+        "<td>steady turning radius (m)</td><td>tendon drive</td><td class=\"n\">1.080</td>"
+    ));
+    assert!(html.contains(
+        "<td>20/20 zig-zag overshoot (%)</td><td>propeller</td><td class=\"n\">40.000</td>"
+    ));
+    let findings = html.matches("<td>yes</td>").count();
+    assert!(findings >= 3, "{findings} of the Seed's findings hold");
+    // Provenance, model version, step sizes and run time.
+    assert!(html.contains("[E, calibrated]"));
+    assert!(html.contains(&format!("robosalmon-model/{}", env!("CARGO_PKG_VERSION"))));
+    assert!(html.contains("dt_vehicle_s") && html.contains("wall clock"));
+    // Stored tables: the report rebuilds from them alone, byte for byte.
+    for f in [
+        "comparison.json",
+        "metrics.csv",
+        "traces.parquet",
+        "traces.csv",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    std::fs::remove_file(out.join("report.html")).unwrap();
+    std::fs::remove_file(out.join("fig09_turning_circle.svg")).unwrap();
+    run_ok(&["report", &o]);
+    let again = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(again == html, "the rebuilt report differs");
+    assert!(out.join("fig09_turning_circle.svg").is_file());
+    // The resolved vehicle files simulate.
+    let v = out.join("vehicles/1_tendon_drive.toml");
+    let sim = tmp.path().join("sim");
+    run_ok(&[
+        "simulate",
+        "--vehicle",
+        &v.to_string_lossy(),
+        "--maneuver",
+        "step",
+        "--out",
+        &sim.to_string_lossy(),
+    ]);
+}
+
+#[test]
+fn compare_takes_any_vehicle_files_labels_and_manoeuvres() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/vehicles/tendon.toml");
+    let text = std::fs::read_to_string(&base).unwrap();
+    let wide = tmp.path().join("wide_fin.toml");
+    std::fs::write(
+        &wide,
+        text.replace("fin_span_m = 0.12", "fin_span_m = 0.15"),
+    )
+    .unwrap();
+    assert!(std::fs::read_to_string(&wide)
+        .unwrap()
+        .contains("fin_span_m = 0.15"));
+    let out = tmp.path().join("cmp");
+    let o = out.to_string_lossy().into_owned();
+    run_ok(&[
+        "compare",
+        "tendon",
+        &wide.to_string_lossy(),
+        "propeller",
+        "--labels",
+        "baseline,wide fin,propeller",
+        "--maneuvers",
+        "surge,turn",
+        "--out",
+        &o,
+    ]);
+    let html = check_report(
+        &out,
+        &[
+            "fig05_tail_kinematics",
+            "fig08_surge_speed",
+            "fig09_turning_circle",
+        ],
+    );
+    assert!(!html.contains("fig10_zigzag") && !html.contains("fig03_servo_step"));
+    let r = row(&html, "surge.steady_surge_speed_m_s");
+    assert_eq!(r.len(), 5, "three values and two differences: {r:?}");
+    // The parameter that differs is listed with both values.
+    let d = row(&html, "tail.fin_span_m");
+    assert_eq!(&d[..2], &["0.12", "0.15"], "{d:?}");
+    assert!(!html.contains("Against the Seed"));
+    // A missing vehicle: one line, non-zero exit, nothing written.
+    let bad = tmp.path().join("bad");
+    let o = robosalmon(&[
+        "compare",
+        "tendon",
+        "no/such/vehicle.toml",
+        "--out",
+        &bad.to_string_lossy(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no/such/vehicle.toml") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    assert!(!bad.exists());
+}
+
+#[test]
+fn every_study_kind_writes_a_report_that_rebuilds_from_its_tables() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cases: [(&str, &str, &[&str]); 4] = [
+        (
+            "pid_tuning",
+            "20",
+            &["convergence", "parallel_coordinates", "fig03_servo_step"],
+        ),
+        (
+            "pareto_speed_turning",
+            "40",
+            &[
+                "pareto",
+                "pareto_0_2",
+                "parallel_coordinates",
+                "fig09_turning_circle",
+            ],
+        ),
+        (
+            "hydro_sweep",
+            "21",
+            &[
+                "parallel_coordinates",
+                "scatter_surge_steady_surge_speed_m_s",
+                "morris_surge_steady_surge_speed_m_s",
+            ],
+        ),
+        (
+            "fit_surge",
+            "",
+            &[
+                "fit_surge_1_00hz_u_m_s",
+                "residual_surge_1_00hz_u_m_s",
+                "correlation",
+                "profile_thrust_lighthill_beta",
+                "fig08_surge_speed",
+            ],
+        ),
+    ];
+    for (name, budget, figures) in cases {
+        let out = tmp.path().join(name);
+        let o = out.to_string_lossy().into_owned();
+        let s = study(name);
+        let mut args = vec!["run", s.as_str(), "--out", o.as_str()];
+        if !budget.is_empty() {
+            args.extend(["--budget", budget]);
+        }
+        run_ok(&args);
+        let html = check_report(&out, figures);
+        match name {
+            "pid_tuning" => {
+                // The best design against the baseline, and the design variables.
+                assert!(html.contains("Baseline against the best design"));
+                let r = row(&html, "servo.pid.kd_v_s_per_rad");
+                assert_eq!(r.len(), 2, "{r:?}");
+                assert!(html.contains("design variable"));
+            }
+            "hydro_sweep" => assert!(html.contains("μ*")),
+            "fit_surge" => {
+                assert!(html.contains("95 % interval (profile)"));
+                let r = row(&html, "thrust.lighthill_beta");
+                assert!(r[4].starts_with('['), "{r:?}");
+                assert!(html.contains("Initial against fitted vehicle"));
+            }
+            _ => {}
+        }
+        std::fs::remove_file(out.join("report.html")).unwrap();
+        std::fs::remove_file(out.join("report.md")).unwrap();
+        run_ok(&["report", &o]);
+        let again = std::fs::read_to_string(out.join("report.html")).unwrap();
+        assert!(again == html, "{name}: the rebuilt report differs");
+    }
+}
+
+#[test]
+fn report_and_comparison_files_reject_bad_input_in_one_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Not an output folder.
+    let o = robosalmon(&["report", &tmp.path().to_string_lossy()]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("not a robosalmon output folder") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    // A comparison file with an unknown key names the file and its line.
+    let f = tmp.path().join("cmp.toml");
+    std::fs::write(
+        &f,
+        "kind = \"comparison\"\nname = \"x\"\ncolour = \"red\"\n[[vehicles]]\nfile = \"tendon\"\n",
+    )
+    .unwrap();
+    let o = robosalmon(&[
+        "run",
+        &f.to_string_lossy(),
+        "--out",
+        &tmp.path().join("x").to_string_lossy(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("cmp.toml:3") && err.contains("colour"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("x").exists());
+    // A manoeuvre that does not exist.
+    std::fs::write(
+        &f,
+        "kind = \"comparison\"\nname = \"x\"\nmaneuvers = [\"loop\"]\n[[vehicles]]\nfile = \"tendon\"\n",
+    )
+    .unwrap();
+    let o = robosalmon(&["run", &f.to_string_lossy()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("cmp.toml:3") && err.contains("loop"),
+        "{err}"
+    );
+}
