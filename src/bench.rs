@@ -160,6 +160,7 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
             out: dir.join(format!("out-{threads}")),
             threads,
             resume: false,
+            farm: None,
         };
         let res = run(&study, &opts, &NoProgress).map_err(|e| e.to_string())?;
         let n = res.counts.evaluated;

@@ -9,6 +9,13 @@ use clap::{Parser, Subcommand};
 use robosalmon::config::VehicleConfig;
 use robosalmon::maneuver::Maneuver;
 
+#[cfg(feature = "mpi")]
+use robosalmon::eval::mpi::Cluster;
+
+/// Without the `mpi` feature there is never a cluster (the type has no values).
+#[cfg(not(feature = "mpi"))]
+enum Cluster {}
+
 #[derive(Parser)]
 #[command(
     version,
@@ -150,7 +157,28 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             resume,
             budget,
             drop_invalid,
-        } => run_study(&study, out, jobs, resume, budget, drop_invalid),
+        } => {
+            #[cfg(feature = "mpi")]
+            let cluster = Cluster::from_env()?;
+            #[cfg(not(feature = "mpi"))]
+            let cluster: Option<Cluster> = {
+                let n = robosalmon::eval::launched_ranks();
+                if n > 1 {
+                    anyhow::bail!(
+                        "started as one of {n} MPI ranks, but this binary was built without MPI: rebuild with `cargo build --release --features mpi`"
+                    );
+                }
+                None
+            };
+            let args = RunArgs {
+                jobs,
+                resume,
+                budget,
+                drop_invalid,
+                cluster: cluster.as_ref(),
+            };
+            run_study(&study, out, &args)
+        }
         Cmd::Synth {
             vehicle,
             sets,
@@ -341,15 +369,27 @@ fn synth(
     Ok(())
 }
 
-fn identify(
-    path: &std::path::Path,
-    out: Option<PathBuf>,
-    drop_invalid: bool,
-) -> anyhow::Result<()> {
-    let id = robosalmon::ident::Identification::load_with(path, drop_invalid)?;
+fn identify(path: &std::path::Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Result<()> {
+    let id = robosalmon::ident::Identification::load_with(path, args.drop_invalid)?;
     let out = out.unwrap_or_else(|| PathBuf::from(id.file.out.clone().unwrap_or_default()));
-    let fit =
-        robosalmon::ident::fit(&id).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    #[cfg(feature = "mpi")]
+    let farm = match args.cluster {
+        Some(c) if !c.is_coordinator() => {
+            let problem = robosalmon::ident::StartCost::new(&id);
+            c.serve(&problem, worker_threads(args.jobs), None)?;
+            return Ok(());
+        }
+        Some(c) => Some(c.farm()?),
+        None => None,
+    };
+    #[cfg(feature = "mpi")]
+    let farm_ref = farm.as_ref().map(|f| f as &dyn robosalmon::eval::Farm);
+    #[cfg(not(feature = "mpi"))]
+    let farm_ref = None;
+    let fit = robosalmon::ident::fit_with(&id, farm_ref)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    #[cfg(feature = "mpi")]
+    drop(farm);
     robosalmon::report::ident::write_identification(&out, &id, &fit)?;
     let u = &fit.uncertainty;
     let mut s = format!(
@@ -407,8 +447,7 @@ fn suite(
     path: &std::path::Path,
     text: &str,
     out: Option<PathBuf>,
-    jobs: usize,
-    budget: Option<usize>,
+    args: &RunArgs,
 ) -> anyhow::Result<()> {
     let f: SuiteFile = toml::from_str(text).map_err(|e| {
         let line = e
@@ -426,25 +465,49 @@ fn suite(
     let studies: Vec<PathBuf> = f.studies.iter().map(|s| dir.join(s)).collect();
     // Check every member first, so a bad one stops the suite before anything runs.
     for s in &studies {
-        robosalmon::study::Study::load_with_budget(s, budget)?;
+        robosalmon::study::Study::load_with_budget(s, args.budget)?;
     }
     for s in &studies {
         let stem = s
             .file_stem()
             .map_or_else(|| "study".into(), |x| x.to_string_lossy().into_owned());
-        run_study(s, Some(base.join(stem)), jobs, false, budget, false)?;
+        let member = RunArgs {
+            resume: false,
+            drop_invalid: false,
+            ..*args
+        };
+        run_study(s, Some(base.join(stem)), &member)?;
     }
     Ok(())
 }
 
-fn run_study(
-    path: &std::path::Path,
-    out: Option<PathBuf>,
+/// The options of `robosalmon run`, and the MPI job this process is part of.
+#[derive(Clone, Copy)]
+struct RunArgs<'c> {
     jobs: usize,
     resume: bool,
     budget: Option<usize>,
     drop_invalid: bool,
-) -> anyhow::Result<()> {
+    cluster: Option<&'c Cluster>,
+}
+
+/// Threads of a worker rank: `--jobs`, else its share of the node's cores.
+#[cfg(feature = "mpi")]
+fn worker_threads(jobs: usize) -> usize {
+    if jobs > 0 {
+        jobs
+    } else {
+        Cluster::default_worker_threads()
+    }
+}
+
+fn run_study(path: &std::path::Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Result<()> {
+    let RunArgs {
+        jobs,
+        resume,
+        budget,
+        ..
+    } = *args;
     use robosalmon::study::{self, RunOptions, Study};
     let text = std::fs::read_to_string(path)
         .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
@@ -452,9 +515,13 @@ fn run_study(
         .ok()
         .and_then(|t| t.get("kind").and_then(|k| k.as_str().map(str::to_string)));
     match kind.as_deref() {
-        Some("identify") => return identify(path, out, drop_invalid),
-        Some("suite") => return suite(path, &text, out, jobs, budget),
+        Some("identify") => return identify(path, out, args),
+        Some("suite") => return suite(path, &text, out, args),
         Some("comparison") => {
+            // A comparison is a handful of simulations: rank 0 runs it alone.
+            if args.cluster.is_some_and(|c| !is_coordinator(c)) {
+                return Ok(());
+            }
             let (setup, entries, default_out) =
                 robosalmon::report::compare::load_file(path, &text)?;
             return comparison(&out.unwrap_or(default_out), &setup, &entries);
@@ -462,6 +529,16 @@ fn run_study(
         _ => {}
     }
     let study = Study::load_with_budget(path, budget)?;
+    #[cfg(feature = "mpi")]
+    let farm = match args.cluster {
+        Some(c) if !c.is_coordinator() => {
+            let problem = robosalmon::study::VehicleProblem::new(&study);
+            c.serve(&problem, worker_threads(jobs), study.file.time_limit_s)?;
+            return Ok(());
+        }
+        Some(c) => Some(c.farm()?),
+        None => None,
+    };
     let out = out.unwrap_or_else(|| {
         PathBuf::from(
             study
@@ -480,8 +557,16 @@ fn run_study(
         out: out.clone(),
         threads: jobs,
         resume,
+        #[cfg(feature = "mpi")]
+        farm: farm.as_ref().map(|f| f as &dyn robosalmon::eval::Farm),
+        #[cfg(not(feature = "mpi"))]
+        farm: None,
     };
-    let res = study::run(&study, &opts, &Bar(bar))?;
+    let res = study::run(&study, &opts, &Bar(bar));
+    // Release the workers before writing the outputs (they have nothing more to do).
+    #[cfg(feature = "mpi")]
+    drop(farm);
+    let res = res?;
     robosalmon::report::study::write_study(&out, &study, &res)?;
     let c = res.counts;
     let mut s = format!(
@@ -527,6 +612,18 @@ fn run_study(
     s.push_str(&format!("wrote {}\n", out.display()));
     print!("{s}");
     Ok(())
+}
+
+/// Rank 0 of an MPI job (always true without MPI, where there is no job).
+fn is_coordinator(c: &Cluster) -> bool {
+    #[cfg(feature = "mpi")]
+    {
+        c.is_coordinator()
+    }
+    #[cfg(not(feature = "mpi"))]
+    {
+        match *c {}
+    }
 }
 
 fn main() -> ExitCode {

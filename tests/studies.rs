@@ -4,42 +4,13 @@
 #[allow(dead_code)] // not every test file uses every helper
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use common::cli::{bin, robosalmon, run_ok, study};
-
-/// The evaluations table without the wall-time column (the one thing that may differ).
-fn table_without_wall_time(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("evaluations.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let wall = header.iter().position(|h| *h == "wall_time_s").unwrap();
-    text.lines()
-        .map(|l| {
-            // Reasons may hold commas, but they sit before wall_time_s in quoted cells only in
-            // failed rows; compare whole lines minus the wall-time cell by position from the
-            // end when quoted, else by split.
-            let cells: Vec<&str> = l.split(',').collect();
-            if cells.len() == header.len() {
-                cells
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| *i != wall)
-                    .map(|(_, c)| *c)
-                    .collect::<Vec<_>>()
-                    .join(",")
-            } else {
-                l.to_string()
-            }
-        })
-        .collect()
-}
-
-fn summary(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
+use common::cli::{
+    bin, journal_lines, robosalmon, run_ok, study, summary, table_without_wall_time,
+};
 
 #[test]
 fn every_example_study_runs_at_a_reduced_budget_and_its_best_design_simulates() {
@@ -134,12 +105,6 @@ fn results_do_not_depend_on_the_thread_count() {
         std::fs::read_to_string(a.join("best.toml")).unwrap(),
         std::fs::read_to_string(b.join("best.toml")).unwrap()
     );
-}
-
-fn journal_lines(p: &Path) -> usize {
-    std::fs::read_to_string(p)
-        .map(|t| t.lines().count())
-        .unwrap_or(0)
 }
 
 #[test]

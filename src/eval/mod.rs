@@ -16,6 +16,8 @@
 //!   the study's declared [`FailurePolicy`].
 
 pub mod journal;
+#[cfg(feature = "mpi")]
+pub mod mpi;
 
 use std::collections::HashMap;
 use std::time::Instant;
@@ -37,6 +39,40 @@ pub trait Problem: Sync {
     /// # Errors
     /// Any failure of the design (invalid parameters, diverging simulation, time limit).
     fn evaluate(&self, point: &Point) -> Result<Vec<f64>, String>;
+}
+
+/// How many ranks the launcher (Open MPI's `mpirun`, Slurm's `srun`, a PMI launcher) started
+/// this process among: 1 when it was started on its own.
+#[must_use]
+pub fn launched_ranks() -> usize {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"]
+        .iter()
+        .filter_map(|v| std::env::var(v).ok()?.parse::<usize>().ok())
+        .max()
+        .unwrap_or(1)
+}
+
+/// What `Farm::evaluate` reports for one point: its position in the batch, the result, and
+/// the wall time of the evaluation (s).
+pub type FarmResult = (usize, Result<Vec<f64>, String>, f64);
+
+/// Somewhere else to simulate new points: the worker ranks of an MPI job (`--features mpi`).
+/// Without a farm the evaluator uses its own rayon pool. A farm must not change results: it
+/// evaluates the same [`Problem`] on the same points, so only where and when differ.
+pub trait Farm {
+    /// Evaluates `points` (each with its position in the batch), calling `done` once per point
+    /// on the calling thread as the results arrive, in any order.
+    ///
+    /// # Errors
+    /// What `done` returns, or a transport failure.
+    fn evaluate(
+        &self,
+        points: &[(usize, &Point)],
+        done: &mut dyn FnMut(FarmResult) -> Result<(), EvalError>,
+    ) -> Result<(), EvalError>;
+
+    /// Threads evaluating in all (for the summary).
+    fn threads(&self) -> usize;
 }
 
 /// What a failed evaluation scores.
@@ -290,6 +326,7 @@ pub struct Evaluator<'p, P: Problem> {
     problem: &'p P,
     scoring: Scoring,
     pool: rayon::ThreadPool,
+    farm: Option<&'p dyn Farm>,
     time_limit_s: Option<f64>,
     records: Vec<Record>,
     cache: HashMap<String, usize>,
@@ -315,6 +352,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             problem,
             scoring,
             pool,
+            farm: None,
             time_limit_s: None,
             records: Vec::new(),
             cache: HashMap::new(),
@@ -330,6 +368,13 @@ impl<'p, P: Problem> Evaluator<'p, P> {
     #[must_use]
     pub fn with_time_limit(mut self, limit_s: Option<f64>) -> Self {
         self.time_limit_s = limit_s;
+        self
+    }
+
+    /// Simulates new points on `farm` instead of the local pool (which then stays idle).
+    #[must_use]
+    pub fn with_farm(mut self, farm: Option<&'p dyn Farm>) -> Self {
+        self.farm = farm;
         self
     }
 
@@ -406,37 +451,57 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             .filter(|(_, s)| matches!(s, Source::New))
             .map(|(j, _)| j)
             .collect();
-        let fresh: Vec<Result<Record, EvalError>> = self.pool.install(|| {
-            new.par_iter()
-                .map(|&j| {
-                    let t0 = Instant::now();
-                    let result = crate::sim::with_deadline(limit, || problem.evaluate(&points[j]));
-                    let wall_s = t0.elapsed().as_secs_f64();
-                    let (status, outcome, violations) = scoring.score(&points[j], &result);
-                    let metrics =
-                        result.unwrap_or_else(|_| vec![f64::NAN; problem.metric_names().len()]);
-                    let rec = Record {
-                        index: start + j,
-                        batch,
-                        key: keys[j].clone(),
-                        point: points[j].clone(),
-                        status,
-                        cached_from: None,
-                        metrics,
-                        outcome,
-                        violations,
-                        wall_s,
-                        replayed: false,
-                    };
-                    if let Some(jr) = journal {
-                        jr.append(&JournalEntry::from_record(&rec))
-                            .map_err(EvalError::Journal)?;
-                    }
-                    observer(&rec);
-                    Ok(rec)
-                })
-                .collect()
-        });
+        // One completed evaluation → its record, journaled and observed.
+        let finish = |j: usize, result: Result<Vec<f64>, String>, wall_s: f64| {
+            let (status, outcome, violations) = scoring.score(&points[j], &result);
+            let metrics = result.unwrap_or_else(|_| vec![f64::NAN; problem.metric_names().len()]);
+            let rec = Record {
+                index: start + j,
+                batch,
+                key: keys[j].clone(),
+                point: points[j].clone(),
+                status,
+                cached_from: None,
+                metrics,
+                outcome,
+                violations,
+                wall_s,
+                replayed: false,
+            };
+            if let Some(jr) = journal {
+                jr.append(&JournalEntry::from_record(&rec))
+                    .map_err(EvalError::Journal)?;
+            }
+            observer(&rec);
+            Ok(rec)
+        };
+        let fresh: Vec<Result<Record, EvalError>> = if let Some(farm) = self.farm {
+            let todo: Vec<(usize, &Point)> = new.iter().map(|&j| (j, &points[j])).collect();
+            let mut got = Vec::with_capacity(new.len());
+            farm.evaluate(&todo, &mut |(j, result, wall_s)| {
+                got.push((j, finish(j, result, wall_s)?));
+                Ok(())
+            })?;
+            // Back into the order of `new`, as the local pool returns them.
+            got.sort_by_key(|(j, _)| *j);
+            if got.len() != new.len() || got.iter().zip(&new).any(|((a, _), b)| a != b) {
+                return Err(EvalError::Journal(
+                    "the farm did not return every point of the batch exactly once".into(),
+                ));
+            }
+            got.into_iter().map(|(_, r)| Ok(r)).collect()
+        } else {
+            self.pool.install(|| {
+                new.par_iter()
+                    .map(|&j| {
+                        let t0 = Instant::now();
+                        let result =
+                            crate::sim::with_deadline(limit, || problem.evaluate(&points[j]));
+                        finish(j, result, t0.elapsed().as_secs_f64())
+                    })
+                    .collect()
+            })
+        };
         let mut fresh_by_j: HashMap<usize, Record> = HashMap::new();
         for (j, r) in new.iter().zip(fresh) {
             let r = r?;

@@ -739,20 +739,40 @@ pub fn uncertainty(fit: &LmResult, spans: &[f64]) -> Uncertainty {
     }
 }
 
-/// The cost of a start, as an evaluator problem on the unit box of the parameters.
-struct StartCost<'a> {
+/// The cost of a start, as an evaluator problem on the unit box of the parameters: the
+/// multi-start's evaluations, which an MPI job's worker ranks evaluate too.
+pub struct StartCost<'a> {
     id: &'a Identification,
-    lo: &'a [f64],
-    spans: &'a [f64],
+    lo: Vec<f64>,
+    spans: Vec<f64>,
     names: Vec<String>,
 }
 
-impl StartCost<'_> {
+impl<'a> StartCost<'a> {
+    /// The start problem of `id`.
+    #[must_use]
+    pub fn new(id: &'a Identification) -> Self {
+        let lo: Vec<f64> = id.file.parameters.iter().map(|q| q.lower).collect();
+        let spans = id
+            .file
+            .parameters
+            .iter()
+            .zip(&lo)
+            .map(|(q, l)| q.upper - l)
+            .collect();
+        Self {
+            id,
+            lo,
+            spans,
+            names: vec!["cost".into()],
+        }
+    }
+
     fn theta(&self, p: &crate::optim::Point) -> Vec<f64> {
         p.unit
             .iter()
-            .zip(self.lo)
-            .zip(self.spans)
+            .zip(&self.lo)
+            .zip(&self.spans)
             .map(|((u, l), s)| l + u * s)
             .collect()
     }
@@ -797,6 +817,18 @@ pub struct FitResult {
 /// # Errors
 /// Every start fails.
 pub fn fit(id: &Identification) -> Result<FitResult, String> {
+    fit_with(id, None)
+}
+
+/// As [`fit`], with the multi-start's evaluations on `farm` (an MPI job's worker ranks); the
+/// Levenberg–Marquardt refinements, the covariance and the profiles run here.
+///
+/// # Errors
+/// Every start fails.
+pub fn fit_with(
+    id: &Identification,
+    farm: Option<&dyn crate::eval::Farm>,
+) -> Result<FitResult, String> {
     let t0 = std::time::Instant::now();
     let p = id.n_params();
     let lo: Vec<f64> = id.file.parameters.iter().map(|q| q.lower).collect();
@@ -820,12 +852,7 @@ pub fn fit(id: &Identification) -> Result<FitResult, String> {
     }));
     let f = |th: &[f64]| id.residuals(th);
     // The starts go through the studies' evaluator (parallel, cached, deterministic).
-    let problem = StartCost {
-        id,
-        lo: &lo,
-        spans: &spans,
-        names: vec!["cost".into()],
-    };
+    let problem = StartCost::new(id);
     let scoring = crate::eval::Scoring {
         objectives: vec![crate::eval::Objective {
             target: None,
@@ -841,7 +868,9 @@ pub fn fit(id: &Identification) -> Result<FitResult, String> {
         constraint_penalty: 0.0,
         multi_objective: false,
     };
-    let mut ev = crate::eval::Evaluator::new(&problem, scoring, 0).map_err(|e| e.to_string())?;
+    let mut ev = crate::eval::Evaluator::new(&problem, scoring, 0)
+        .map_err(|e| e.to_string())?
+        .with_farm(farm);
     let points: Vec<crate::optim::Point> = starts
         .iter()
         .map(|th| {

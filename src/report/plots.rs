@@ -414,25 +414,15 @@ fn draw_parallel<DB: DrawingBackend>(
             )))?;
         }
     }
+    // The chosen design on top, thick and black (named in the caption, no legend box over the
+    // axis labels).
     if let Some(h) = p.highlight.and_then(|h| p.rows.get(h)) {
         for seg in segments(h) {
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    seg,
-                    BLACK.stroke_width(3),
-                )))?
-                .label("chosen design")
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3))
-                });
+            chart.draw_series(std::iter::once(PathElement::new(
+                seg,
+                BLACK.stroke_width(3),
+            )))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()?;
     }
     let font = ("sans-serif", 12).into_font();
     for (j, name) in p.axes.iter().enumerate() {

@@ -422,14 +422,27 @@ impl Progress for NoProgress {
 }
 
 /// Options of [`run`].
-#[derive(Debug, Clone)]
-pub struct RunOptions {
+#[derive(Clone)]
+pub struct RunOptions<'a> {
     /// Output folder.
     pub out: PathBuf,
     /// Threads (0 = all cores).
     pub threads: usize,
     /// Continue from the folder's journal.
     pub resume: bool,
+    /// Evaluate elsewhere (the worker ranks of an MPI job) instead of on local threads.
+    pub farm: Option<&'a dyn crate::eval::Farm>,
+}
+
+impl std::fmt::Debug for RunOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunOptions")
+            .field("out", &self.out)
+            .field("threads", &self.threads)
+            .field("resume", &self.resume)
+            .field("farm", &self.farm.map(|x| x.threads()))
+            .finish()
+    }
 }
 
 /// Sensitivity of one response to each variable.
@@ -693,9 +706,15 @@ pub fn run(
     } else {
         opts.threads
     };
-    let mut ev = Evaluator::new(&problem, study.scoring(), threads)?
-        .with_time_limit(study.file.time_limit_s)
-        .with_journal(journal, replay);
+    let threads = opts.farm.map_or(threads, |f| f.threads());
+    let mut ev = Evaluator::new(
+        &problem,
+        study.scoring(),
+        if opts.farm.is_some() { 1 } else { threads },
+    )?
+    .with_time_limit(study.file.time_limit_s)
+    .with_farm(opts.farm)
+    .with_journal(journal, replay);
     let result = drive(opt.as_mut(), &mut ev, study.file.budget, progress);
     progress.finish();
     result?;
