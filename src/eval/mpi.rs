@@ -34,8 +34,30 @@ const TASK: i32 = 2;
 const RESULT: i32 = 3;
 const STOP: i32 = 4;
 
-/// How long an idle rank sleeps between polls.
-const POLL: Duration = Duration::from_micros(100);
+/// The first and the longest sleep of an idle rank between polls: the sleep doubles while
+/// nothing arrives and starts again at the first after any message. The longest sleep bounds
+/// the latency at the end of each batch (an optimiser waits for its whole batch): 1 ms cost
+/// 0.36 ms per evaluation with 12-point batches, 100 µs costs 0.1 ms (docs/cluster.md).
+const POLL_MIN: Duration = Duration::from_micros(10);
+const POLL_MAX: Duration = Duration::from_micros(100);
+
+/// Exponential back-off between polls.
+struct Backoff(Duration);
+
+impl Backoff {
+    fn new() -> Self {
+        Self(POLL_MIN)
+    }
+    fn reset(&mut self) {
+        self.0 = POLL_MIN;
+    }
+    /// The next sleep.
+    fn next(&mut self) -> Duration {
+        let d = self.0;
+        self.0 = (self.0 * 2).min(POLL_MAX);
+        d
+    }
+}
 
 #[derive(Serialize, Deserialize)]
 struct Task {
@@ -164,6 +186,7 @@ impl Cluster {
         root.send_with_tag(&hello[..], HELLO);
         let (tx, rx) = std::sync::mpsc::channel::<Answer>();
         let mut outstanding = 0usize;
+        let mut wait = Backoff::new();
         pool.in_place_scope(|scope| -> Result<(), EvalError> {
             loop {
                 let mut busy = false;
@@ -228,16 +251,17 @@ impl Cluster {
                         other => return Err(transport(format!("unexpected message tag {other}"))),
                     }
                 }
-                if !busy {
-                    if outstanding > 0 {
-                        if let Ok(a) = rx.recv_timeout(POLL) {
-                            let msg = serde_json::to_vec(&a).map_err(transport)?;
-                            root.send_with_tag(&msg[..], RESULT);
-                            outstanding -= 1;
-                        }
-                    } else {
-                        std::thread::sleep(POLL);
+                if busy {
+                    wait.reset();
+                } else if outstanding > 0 {
+                    if let Ok(a) = rx.recv_timeout(wait.next()) {
+                        let msg = serde_json::to_vec(&a).map_err(transport)?;
+                        root.send_with_tag(&msg[..], RESULT);
+                        outstanding -= 1;
+                        wait.reset();
                     }
+                } else {
+                    std::thread::sleep(wait.next());
                 }
             }
         })
@@ -291,11 +315,13 @@ impl Farm for MpiFarm<'_> {
             }
         }
         let mut received = 0;
+        let mut wait = Backoff::new();
         while received < points.len() {
             let Some(status) = self.world.any_process().immediate_probe_with_tag(RESULT) else {
-                std::thread::sleep(POLL);
+                std::thread::sleep(wait.next());
                 continue;
             };
+            wait.reset();
             let r = status.source_rank();
             let (msg, _) = self
                 .world
