@@ -63,6 +63,25 @@ pub fn num(v: f64, digits: usize) -> String {
     }
 }
 
+/// Formats a value with `n` significant digits (a standard error, a tolerance), "–" when not
+/// finite.
+#[must_use]
+pub fn sig(v: f64, n: usize) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-4..1e6).contains(&a) {
+        return format!("{v:.prec$e}", prec = n.saturating_sub(1));
+    }
+    let magnitude = a.log10().floor() as i32;
+    let decimals = (n as i32 - 1 - magnitude).max(0) as usize;
+    format!("{v:.decimals$}")
+}
+
 /// A change `b − a`, also relative to `|a|` when that is meaningful.
 #[must_use]
 pub fn change(a: f64, b: f64, digits: usize) -> String {
@@ -365,5 +384,11 @@ mod tests {
         assert_eq!(change(2.0, 3.0, 2), "+1.00 (+50.0 %)");
         assert_eq!(change(2.0, 1.0, 2), "-1.00 (-50.0 %)");
         assert_eq!(change(f64::NAN, 1.0, 2), "–");
+        assert_eq!(sig(0.003_612, 2), "0.0036");
+        assert_eq!(sig(0.0684, 2), "0.068");
+        assert_eq!(sig(12.34, 3), "12.3");
+        assert_eq!(sig(1234.4, 2), "1234");
+        assert_eq!(sig(2.5e-6, 2), "2.5e-6");
+        assert_eq!(sig(0.0, 2), "0");
     }
 }

@@ -8,7 +8,7 @@ use polars::prelude::*;
 use serde_json::json;
 
 use super::compare::{self, Entry, Setup};
-use super::doc::{num, Block, Doc};
+use super::doc::{num, sig, Block, Doc};
 use super::plots::{render, render_matrix, Figure, Series, REFERENCE};
 use super::study::f64_column;
 use super::table::{write_csv, write_parquet};
@@ -221,7 +221,7 @@ pub fn write_identification(
                 "fitted by `{}`: {} ± {} (95 %)",
                 id.file.name,
                 num(th[i], 5),
-                num(u.ci95[i], 2)
+                sig(u.ci95[i], 2)
             ),
         );
     }
@@ -296,7 +296,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
     };
     doc.push(Block::Table {
         caption: "Fit".into(),
-        head: vec![String::new(), String::new()],
+        head: vec!["quantity".into(), "value".into()],
         rows: vec![
             vec!["weighted cost ½Σ(r/σ)²".into(), num(g("cost"), 4)],
             vec![
@@ -330,7 +330,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
             format!("`{}`", c[0]),
             num(v(5), 4),
             num(v(1), 5),
-            num(v(2), 2),
+            sig(v(2), 2),
             format!("[{}, {}]", num(v(3), 5), num(v(4), 5)),
             if v(8).is_finite() || v(9).is_finite() {
                 format!("[{}, {}]", num(v(8), 5), num(v(9), 5))

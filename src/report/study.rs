@@ -458,7 +458,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
     };
     doc.push(Block::Table {
         caption: "Run".into(),
-        head: vec!["".into(), "".into()],
+        head: vec!["quantity".into(), "value".into()],
         rows: vec![
             vec!["method".into(), format!("`{method}`")],
             vec!["seed".into(), count("seed")],
