@@ -458,12 +458,8 @@ pub fn write_tables(dir: &Path, sim: &mut Simulated) -> Result<(), ReportError> 
 /// # Errors
 /// A [`ReportError`] naming the missing or malformed file.
 pub fn load(dir: &Path) -> Result<(Stored, DataFrame), ReportError> {
-    let p = dir.join("comparison.json");
-    let text = std::fs::read_to_string(&p).map_err(|e| werr(&p, e))?;
-    let stored: Stored = serde_json::from_str(&text).map_err(|e| werr(&p, e))?;
-    let p = dir.join("traces.parquet");
-    let f = std::fs::File::open(&p).map_err(|e| werr(&p, e))?;
-    let traces = ParquetReader::new(f).finish().map_err(|e| werr(&p, e))?;
+    let stored: Stored = super::read_json(&dir.join("comparison.json"))?;
+    let traces = super::read_parquet(&dir.join("traces.parquet"))?;
     Ok((stored, traces))
 }
 
@@ -1017,6 +1013,21 @@ pub fn sections(dir: &Path, s: &Stored, df: &DataFrame, doc: &mut Doc) -> Result
         ));
     }
     Ok(())
+}
+
+/// Adds the comparison stored in `dir/comparison/` (a study's baseline against its best
+/// design), under `heading`, with its figures rendered into `dir`; nothing when there is none.
+///
+/// # Errors
+/// A [`ReportError`] naming the malformed file or the figure that could not be drawn.
+pub fn embed(dir: &Path, heading: &str, doc: &mut Doc) -> Result<(), ReportError> {
+    let sub = dir.join("comparison");
+    if !sub.join("comparison.json").is_file() {
+        return Ok(());
+    }
+    doc.push(Block::Heading(2, heading.into()));
+    let (s, traces) = load(&sub)?;
+    sections(dir, &s, &traces, doc)
 }
 
 fn maneuver_title(m: Maneuver) -> &'static str {

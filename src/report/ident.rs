@@ -266,12 +266,8 @@ fn channel_unit(name: &str) -> (String, f64) {
 /// A [`ReportError`] naming the missing or malformed file.
 #[allow(clippy::too_many_lines)]
 pub fn build(dir: &Path) -> Result<Doc, ReportError> {
-    let p = dir.join("summary.json");
-    let text = std::fs::read_to_string(&p).map_err(|e| werr(&p, e))?;
-    let sum: serde_json::Value = serde_json::from_str(&text).map_err(|e| werr(&p, e))?;
-    let p = dir.join("residuals.parquet");
-    let f = std::fs::File::open(&p).map_err(|e| werr(&p, e))?;
-    let df = ParquetReader::new(f).finish().map_err(|e| werr(&p, e))?;
+    let sum: serde_json::Value = super::read_json(&dir.join("summary.json"))?;
+    let df = super::read_parquet(&dir.join("residuals.parquet"))?;
     let g = |k: &str| {
         sum.get(k)
             .and_then(serde_json::Value::as_f64)
@@ -580,14 +576,11 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
         .map_err(e)?;
         doc.push(Block::Figure { stem, svg, caption: format!("Profile of `{key}`: where the curve crosses 3.84 bounds the 95 % profile interval.") });
     }
-    if dir.join("comparison").join("comparison.json").is_file() {
-        doc.push(Block::Heading(
-            2,
-            "Initial against fitted vehicle, every manoeuvre".into(),
-        ));
-        let (s, tr) = compare::load(&dir.join("comparison"))?;
-        compare::sections(dir, &s, &tr, &mut doc)?;
-    }
+    compare::embed(
+        dir,
+        "Initial against fitted vehicle, every manoeuvre",
+        &mut doc,
+    )?;
     doc.push(Block::Heading(2, "Files".into()));
     doc.push(Block::List(vec![
         "`fit.toml`: the fitted vehicle file; `parameters.csv`: estimates, errors, intervals; `correlation.csv`".into(),

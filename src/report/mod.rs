@@ -249,6 +249,27 @@ pub fn write_simulation(
     })
 }
 
+/// Reads a stored JSON document (`summary.json`, `comparison.json`).
+///
+/// # Errors
+/// A [`ReportError`] naming the missing or malformed file.
+pub(crate) fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ReportError> {
+    let text = std::fs::read_to_string(path).map_err(|e| werr(path, e))?;
+    serde_json::from_str(&text).map_err(|e| werr(path, e))
+}
+
+/// Reads a stored Parquet table.
+///
+/// # Errors
+/// A [`ReportError`] naming the missing or malformed file.
+pub(crate) fn read_parquet(path: &Path) -> Result<polars::prelude::DataFrame, ReportError> {
+    use polars::prelude::SerReader;
+    let f = std::fs::File::open(path).map_err(|e| werr(path, e))?;
+    polars::prelude::ParquetReader::new(f)
+        .finish()
+        .map_err(|e| werr(path, e))
+}
+
 /// Writes `report.html` and `report.md` of `doc` into `dir`, each atomically.
 ///
 /// # Errors

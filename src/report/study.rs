@@ -386,11 +386,6 @@ fn str_column(df: &DataFrame, name: &str) -> Vec<String> {
         .unwrap_or_else(|| vec![String::new(); df.height()])
 }
 
-fn read_json(path: &Path) -> Result<serde_json::Value, ReportError> {
-    let text = std::fs::read_to_string(path).map_err(|e| werr(path, e))?;
-    serde_json::from_str(&text).map_err(|e| werr(path, e))
-}
-
 fn jstr(v: &serde_json::Value, k: &str) -> String {
     match v.get(k) {
         Some(serde_json::Value::String(s)) => s.clone(),
@@ -417,10 +412,8 @@ fn stem_of(s: &str) -> String {
 /// A [`ReportError`] naming the missing or malformed file.
 #[allow(clippy::too_many_lines)]
 pub fn build(dir: &Path) -> Result<Doc, ReportError> {
-    let sum = read_json(&dir.join("summary.json"))?;
-    let p = dir.join("evaluations.parquet");
-    let f = std::fs::File::open(&p).map_err(|e| werr(&p, e))?;
-    let df = ParquetReader::new(f).finish().map_err(|e| werr(&p, e))?;
+    let sum: serde_json::Value = super::read_json(&dir.join("summary.json"))?;
+    let df = super::read_parquet(&dir.join("evaluations.parquet"))?;
     let layout = sum.get("layout").cloned().unwrap_or_default();
     let list = |k: &str| {
         layout
@@ -878,14 +871,11 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
             });
         }
     }
-    if dir.join("comparison").join("comparison.json").is_file() {
-        doc.push(Block::Heading(
-            2,
-            "Baseline against the best design, every manoeuvre".into(),
-        ));
-        let (s, tr) = compare::load(&dir.join("comparison"))?;
-        compare::sections(dir, &s, &tr, &mut doc)?;
-    }
+    compare::embed(
+        dir,
+        "Baseline against the best design, every manoeuvre",
+        &mut doc,
+    )?;
     doc.push(Block::Heading(2, "Files".into()));
     doc.push(Block::List(vec![
         "`study.toml`: the resolved study (re-running it reproduces this table); `baseline.toml`, `best.toml`: vehicle files".into(),
