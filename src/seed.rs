@@ -24,9 +24,6 @@ pub struct SeedRow {
     pub ordering: Option<(&'static str, bool)>,
 }
 
-/// A named ordering between the (tendon, propeller) values.
-type Ordering = Option<(&'static str, fn(f64, f64) -> bool)>;
-
 fn get(m: &Metrics, key: &str) -> f64 {
     m.list()
         .into_iter()
@@ -34,7 +31,17 @@ fn get(m: &Metrics, key: &str) -> f64 {
         .map_or(f64::NAN, |(_, v)| v)
 }
 
-/// Runs all four manoeuvres of both default vehicles and builds the comparison.
+/// The Seed's value of `maneuver.metric` for one vehicle, from [`SEED_VALUES`].
+#[must_use]
+pub fn seed_value(kind: VehicleKind, metric: &str) -> Option<f64> {
+    SEED_VALUES
+        .iter()
+        .find(|v| v.kind == kind && v.metric == metric)
+        .map(|v| v.value)
+}
+
+/// Runs all four manoeuvres of both default vehicles and builds the comparison: the Seed's
+/// numbers from [`SEED_VALUES`], its orderings from [`SEED_CLAIMS`].
 ///
 /// # Errors
 /// If a default vehicle does not load; a failed manoeuvre shows as NaN.
@@ -44,15 +51,19 @@ pub fn compare() -> Result<Vec<SeedRow>, LoadError> {
     let run = |c: &VehicleConfig, m: Maneuver| c.run(m).map(|r| r.0).ok();
     let metric =
         |c: &VehicleConfig, m: Maneuver, k: &str| run(c, m).map_or(f64::NAN, |r| get(&r, k));
-    let row = |quantity, m, key: &str, seed_t, seed_p, ordering: Ordering| {
+    let row = |quantity, m: Maneuver, key: &str, short: &'static str| {
         let (a, b) = (metric(&t, m, key), metric(&p, m, key));
+        let full = format!("{}.{key}", m.name());
         SeedRow {
             quantity,
-            seed_tendon: seed_t,
+            seed_tendon: seed_value(VehicleKind::Tendon, &full),
             ours_tendon: a,
-            seed_propeller: seed_p,
+            seed_propeller: seed_value(VehicleKind::Propeller, &full),
             ours_propeller: b,
-            ordering: ordering.map(|(s, f)| (s, f(a, b))),
+            ordering: SEED_CLAIMS
+                .iter()
+                .find(|c| c.metric == full)
+                .map(|c| (short, (a < b) == c.tendon_smaller)),
         }
     };
     Ok(vec![
@@ -60,81 +71,61 @@ pub fn compare() -> Result<Vec<SeedRow>, LoadError> {
             "maximum surge speed (m/s)",
             Maneuver::Surge,
             "max_surge_speed_m_s",
-            None,
-            None,
-            Some(("propeller faster", |a, b| b > a)),
+            "propeller faster",
         ),
         row(
             "steady surge speed (m/s)",
             Maneuver::Surge,
             "steady_surge_speed_m_s",
-            None,
-            None,
-            Some(("propeller faster", |a, b| b > a)),
+            "propeller faster",
         ),
         row(
             "steady turning radius (m)",
             Maneuver::Turn,
             "steady_turn_radius_m",
-            Some(1.08),
-            Some(1.33),
-            Some(("tendon tighter", |a, b| a < b)),
+            "tendon tighter",
         ),
         row(
             "tactical diameter (m)",
             Maneuver::Turn,
             "tactical_diameter_m",
-            None,
-            None,
-            None,
+            "",
         ),
         row(
             "20/20 zig-zag first overshoot (%)",
             Maneuver::Zigzag,
             "first_overshoot_pct",
-            Some(11.0),
-            Some(40.0),
-            Some(("tendon less", |a, b| a < b)),
+            "tendon less",
         ),
         row(
             "20/20 zig-zag first overshoot (deg; Seed: its % × 20°/100)",
             Maneuver::Zigzag,
             "first_overshoot_deg",
-            Some(2.2),
-            Some(8.0),
-            None,
+            "",
         ),
         row(
             "servo ±30° step: rise time (s)",
             Maneuver::Step,
             "rise_time_s",
-            None,
-            None,
-            None,
+            "",
         ),
         row(
             "servo ±30° step: settling time (s)",
             Maneuver::Step,
             "settling_time_s",
-            None,
-            None,
-            None,
+            "",
         ),
         row(
             "forward run: mean electrical power (W)",
             Maneuver::Surge,
             "mean_power_w",
-            None,
-            None,
-            None,
+            "",
         ),
         row(
             "forward run: cost of transport (–)",
             Maneuver::Surge,
             "cost_of_transport",
-            None,
-            None,
-            None,
+            "",
         ),
     ])
 }
@@ -235,10 +226,15 @@ pub struct SeedClaim {
 }
 
 /// The Seed's findings (§4 and its conclusions).
-pub const SEED_CLAIMS: [SeedClaim; 4] = [
+pub const SEED_CLAIMS: [SeedClaim; 5] = [
     SeedClaim {
         claim: "the propeller vehicle is faster (maximum surge speed)",
         metric: "surge.max_surge_speed_m_s",
+        tendon_smaller: true,
+    },
+    SeedClaim {
+        claim: "the propeller vehicle is faster (steady surge speed)",
+        metric: "surge.steady_surge_speed_m_s",
         tendon_smaller: true,
     },
     SeedClaim {

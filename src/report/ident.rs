@@ -10,7 +10,7 @@ use serde_json::json;
 use super::compare::{self, Entry, Setup};
 use super::doc::{num, sig, Block, Doc};
 use super::plots::{render, render_matrix, Figure, Series, REFERENCE};
-use super::study::f64_column;
+use super::study::{f64_column, jcount, jnum, jstr};
 use super::table::{write_csv, write_parquet};
 use super::{werr, write_doc, ReportError};
 use crate::ident::data::Channel;
@@ -268,16 +268,8 @@ fn channel_unit(name: &str) -> (String, f64) {
 pub fn build(dir: &Path) -> Result<Doc, ReportError> {
     let sum: serde_json::Value = super::read_json(&dir.join("summary.json"))?;
     let df = super::read_parquet(&dir.join("residuals.parquet"))?;
-    let g = |k: &str| {
-        sum.get(k)
-            .and_then(serde_json::Value::as_f64)
-            .unwrap_or(f64::NAN)
-    };
-    let name = sum
-        .get("study")
-        .and_then(|v| v.as_str())
-        .unwrap_or("identification")
-        .to_string();
+    let g = |k: &str| jnum(&sum, k);
+    let name = jstr(&sum, "study");
     let mut doc = Doc::new(format!("{name}: identification"));
     let runs = strings(&sum, "runs");
     doc.push(Block::Para(format!(
@@ -285,11 +277,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
         runs.len(),
         runs.join(", ")
     )));
-    let int = |k: &str| {
-        sum.get(k)
-            .and_then(serde_json::Value::as_u64)
-            .map_or_else(|| "–".into(), |x| x.to_string())
-    };
+    let int = |k: &str| jcount(&sum, k);
     doc.push(Block::Table {
         caption: "Fit".into(),
         head: vec!["quantity".into(), "value".into()],

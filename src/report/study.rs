@@ -386,7 +386,8 @@ fn str_column(df: &DataFrame, name: &str) -> Vec<String> {
         .unwrap_or_else(|| vec![String::new(); df.height()])
 }
 
-fn jstr(v: &serde_json::Value, k: &str) -> String {
+/// Field `k` of a stored JSON object as text (empty when missing).
+pub(crate) fn jstr(v: &serde_json::Value, k: &str) -> String {
     match v.get(k) {
         Some(serde_json::Value::String(s)) => s.clone(),
         Some(serde_json::Value::Null) | None => String::new(),
@@ -394,10 +395,18 @@ fn jstr(v: &serde_json::Value, k: &str) -> String {
     }
 }
 
-fn jnum(v: &serde_json::Value, k: &str) -> f64 {
+/// Field `k` of a stored JSON object as a number (NaN when missing).
+pub(crate) fn jnum(v: &serde_json::Value, k: &str) -> f64 {
     v.get(k)
         .and_then(serde_json::Value::as_f64)
         .unwrap_or(f64::NAN)
+}
+
+/// Field `k` of a stored JSON object as a count ("–" when missing).
+pub(crate) fn jcount(v: &serde_json::Value, k: &str) -> String {
+    v.get(k)
+        .and_then(serde_json::Value::as_u64)
+        .map_or_else(|| "–".into(), |x| x.to_string())
 }
 
 fn stem_of(s: &str) -> String {
@@ -444,11 +453,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
     if !desc.is_empty() {
         doc.push(Block::Para(desc));
     }
-    let count = |k: &str| {
-        sum.get(k)
-            .and_then(serde_json::Value::as_u64)
-            .map_or_else(|| "–".into(), |x| x.to_string())
-    };
+    let count = |k: &str| jcount(&sum, k);
     doc.push(Block::Table {
         caption: "Run".into(),
         head: vec!["quantity".into(), "value".into()],
