@@ -50,7 +50,7 @@ pub enum SimError {
         /// The value found.
         value: f64,
     },
-    /// The run passed the wall-clock deadline set by [`crate::sim::with_deadline`].
+    /// The run passed the wall-clock deadline of its settings ([`crate::sim::Deadline`]).
     #[error("simulation passed its wall-clock limit of {limit_s} s at t = {t_s:.2} s")]
     TimeLimit {
         /// Simulation time reached (s).

@@ -753,7 +753,7 @@ fn run_study(path: &std::path::Path, out: Option<PathBuf>, args: &RunArgs) -> an
     );
     if let Some(b) = res.best {
         let rec = &res.records[b];
-        let (_, values) = study.design(&rec.point);
+        let values = study.design(&rec.point);
         if res.best_feasible() == Some(false) {
             s.push_str(&format!(
                 "no feasible design; the least-violating (evaluation {b}, violation {:.4}):\n",
@@ -762,7 +762,7 @@ fn run_study(path: &std::path::Path, out: Option<PathBuf>, args: &RunArgs) -> an
         } else {
             s.push_str(&format!("best (evaluation {b}):\n"));
         }
-        for (v, d) in study.variables.iter().zip(values) {
+        for (v, d) in study.design_space.variables.iter().zip(values) {
             s.push_str(&format!("  {:<34} {d}\n", v.name()));
         }
         for o in &study.objectives {
@@ -795,7 +795,7 @@ fn run_study(path: &std::path::Path, out: Option<PathBuf>, args: &RunArgs) -> an
             .records
             .iter()
             .find_map(|r| match &r.status {
-                robosalmon::eval::Status::Failed(why) => Some(why.clone()),
+                robosalmon::eval::Status::Failed(why) => Some(why.to_string()),
                 robosalmon::eval::Status::Ok => None,
             })
             .unwrap_or_default();

@@ -238,8 +238,8 @@ pub fn check_inputs(out: &Path, inputs: &[PathBuf]) -> Result<(), OutError> {
 #[must_use]
 pub fn vehicle_inputs(cfg: &crate::config::VehicleConfig) -> Vec<PathBuf> {
     let mut v = vec![cfg.path.clone()];
-    let tree: toml::Table = toml::from_str(&cfg.resolved_toml).unwrap_or_default();
-    if let Some(t) = tree
+    if let Some(t) = cfg
+        .tree()
         .get("propulsion")
         .and_then(|p| p.get("table"))
         .and_then(toml::Value::as_str)
@@ -252,7 +252,7 @@ pub fn vehicle_inputs(cfg: &crate::config::VehicleConfig) -> Vec<PathBuf> {
         });
     }
     // The shared hull file it includes.
-    v.extend(cfg.hull_file.iter().cloned());
+    v.extend(cfg.hull_file().map(Path::to_path_buf));
     v
 }
 

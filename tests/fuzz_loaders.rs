@@ -216,9 +216,9 @@ fn apply(text: &str, edits: &[Edit]) -> String {
 /// A vehicle that loads must be valid: it loads again from its resolved file, and a short
 /// manoeuvre runs or fails with an error (never a panic).
 fn check_vehicle(path: &Path, cfg: &VehicleConfig) {
-    let again = VehicleConfig::from_text(path, &cfg.resolved_toml, &[])
+    let again = VehicleConfig::from_text(path, &cfg.resolved_toml(), &[])
         .unwrap_or_else(|e| panic!("a loaded vehicle's resolved file does not load: {e}"));
-    assert_eq!(again.resolved_toml, cfg.resolved_toml);
+    assert_eq!(again.resolved_toml(), cfg.resolved_toml());
     if cfg.maneuvers.step.hold_s <= 1.0 && cfg.sim.dt_fast_s >= 1e-3 {
         if let Err(e) = cfg.run(Maneuver::Step) {
             one_line(&e.to_string());
@@ -255,7 +255,7 @@ fn mutated_vehicle_files_load_or_fail_in_one_line() {
 fn random_set_strings_apply_or_fail_in_one_line() {
     let (path, text) = file("data/vehicles/tendon.toml");
     let base = VehicleConfig::from_text(&path, &text, &[]).unwrap();
-    let tree: toml::Table = toml::from_str(&base.resolved_toml).unwrap();
+    let tree: toml::Table = toml::from_str(&base.resolved_toml()).unwrap();
     let all: Vec<String> = robosalmon::config::leaves(&tree)
         .into_iter()
         .map(|(k, _)| k)
@@ -316,7 +316,7 @@ fn mutated_study_files_load_or_fail_in_one_line() {
                     Ok(s) => {
                         tally.ok();
                         assert!(s.file.budget >= 1);
-                        assert!(!s.variables.is_empty());
+                        assert!(!s.design_space.variables.is_empty());
                     }
                     Err(e) => tally.err(&e.to_string()),
                 }
@@ -583,11 +583,11 @@ fn mutated_journals_resume_or_fail_in_one_line() {
     for i in 0..3 {
         j.append(&robosalmon::eval::JournalEntry {
             index: i,
-            key: format!("k{i}"),
+            key: robosalmon::eval::DesignKey(vec![i as u64]),
             unit: vec![0.25 * i as f64],
             level: vec![],
             ok: true,
-            reason: None,
+            failure: None,
             from: None,
             metrics: vec![Some(1.5), None],
             cost: Some(2.0),
@@ -616,7 +616,7 @@ fn mutated_journals_resume_or_fail_in_one_line() {
                     // Whatever it kept is a prefix of the good entries, in order.
                     for (i, e) in r.entries.iter().enumerate() {
                         assert_eq!(e.index, i);
-                        assert_eq!(e.key, format!("k{i}"));
+                        assert_eq!(e.key, robosalmon::eval::DesignKey(vec![i as u64]));
                     }
                     assert!(r.entries.len() == 3 || r.dropped.is_some() || b.len() < good.len());
                 }

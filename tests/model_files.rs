@@ -35,12 +35,12 @@ fn both_default_vehicles_include_the_same_hull_and_set_no_hull_value() {
     let hull = data("hulls/robosalmon.toml").canonicalize().unwrap();
     for cfg in [&a, &b] {
         assert_eq!(
-            cfg.hull_file.as_ref().map(|p| p.canonicalize().unwrap()),
+            cfg.hull_file().map(|p| p.canonicalize().unwrap()),
             Some(hull.clone())
         );
         // Every hull value is annotated in the hull file, none in the vehicle file.
         for ann in cfg
-            .annotations
+            .annotations()
             .iter()
             .filter(|x| x.key.starts_with("hull."))
         {
@@ -48,8 +48,8 @@ fn both_default_vehicles_include_the_same_hull_and_set_no_hull_value() {
         }
     }
     // Same hull parameters, bit for bit: the hull is shared by construction.
-    let ta: toml::Table = toml::from_str(&a.resolved_toml).unwrap();
-    let tb: toml::Table = toml::from_str(&b.resolved_toml).unwrap();
+    let ta: toml::Table = toml::from_str(&a.resolved_toml()).unwrap();
+    let tb: toml::Table = toml::from_str(&b.resolved_toml()).unwrap();
     assert_eq!(ta["hull"], tb["hull"]);
 }
 
@@ -58,7 +58,7 @@ fn every_value_is_tagged_every_estimate_has_a_sourced_range_and_lies_inside_it()
     for name in ["tendon", "propeller"] {
         let cfg = VehicleConfig::load(name, &[]).unwrap();
         assert!(cfg.warnings.is_empty(), "{name}: {:?}", cfg.warnings);
-        let tree: toml::Table = toml::from_str(&cfg.resolved_toml).unwrap();
+        let tree: toml::Table = toml::from_str(&cfg.resolved_toml()).unwrap();
         // Every number of the resolved vehicle, by key path.
         let mut keys: Vec<String> = robosalmon::config::leaves(&tree)
             .into_iter()
@@ -227,7 +227,7 @@ population = 4
         "{JOINT}[[variables]]\nkey = \"hull.cross_flow_drag_coefficient\"\n{target}"
     ));
     let s = Study::load(&p).unwrap();
-    let Variable::Real { lower, upper, .. } = &s.variables[0] else {
+    let Variable::Real { lower, upper, .. } = &s.design_space.variables[0] else {
         panic!("expected a real variable")
     };
     approx::assert_relative_eq!(*lower, 0.55);
@@ -267,7 +267,7 @@ fn a_hull_variable_of_a_joint_study_moves_both_vehicles_and_a_scoped_one_only_it
         s.member_vehicle(1, &point).unwrap(),
     );
     let value = |c: &VehicleConfig, k: &str| {
-        let tree: toml::Table = toml::from_str(&c.resolved_toml).unwrap();
+        let tree: toml::Table = toml::from_str(&c.resolved_toml()).unwrap();
         provenance::value_at(&tree, k).and_then(toml::Value::as_float)
     };
     let get = |c: &VehicleConfig, k: &str| value(c, k).unwrap();

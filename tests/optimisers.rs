@@ -6,7 +6,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use approx::assert_abs_diff_eq;
 use robosalmon::eval::{
-    Bound, Constraint, Evaluator, FailurePolicy, Objective, Problem, Record, Scoring, Status,
+    Bound, Constraint, EvalFailure, Evaluator, FailurePolicies, FailurePolicy, Objective, Problem,
+    Record, Scoring, Status,
 };
 use robosalmon::optim::argmin_adapter::{
     NelderMead, NelderMeadSettings, ParticleSwarm, ParticleSwarmSettings,
@@ -39,12 +40,13 @@ impl Problem for Analytic {
     fn metric_names(&self) -> &[String] {
         &self.names
     }
-    fn key(&self, p: &Point) -> String {
-        format!("{:?}|{:?}", p.unit, p.level)
-    }
-    fn evaluate(&self, p: &Point) -> Result<Vec<f64>, String> {
+    fn evaluate(
+        &self,
+        p: &Point,
+        _deadline: Option<robosalmon::sim::Deadline>,
+    ) -> Result<Vec<f64>, EvalFailure> {
         self.calls.fetch_add(1, Ordering::Relaxed);
-        (self.f)(p)
+        (self.f)(p).map_err(EvalFailure::from)
     }
 }
 
@@ -83,7 +85,7 @@ fn scoring(objectives: Vec<Objective>, multi: bool) -> Scoring {
     Scoring {
         objectives,
         constraints: Vec::new(),
-        policy: FailurePolicy::Worst,
+        policy: FailurePolicies::default(),
         failure_penalty: 0.0,
         constraint_penalty: 100.0,
         multi_objective: multi,
@@ -323,12 +325,12 @@ fn failures_are_recorded_and_scored_by_the_declared_policy() {
     assert_abs_diff_eq!(out[1].penalised, 0.8);
     assert_eq!(
         ev.records()[0].status,
-        Status::Failed("diverged (test)".into())
+        Status::Failed(EvalFailure::from("diverged (test)".to_string()))
     );
     assert_eq!(ev.counts().failed, 1);
     // penalty
     let mut sc = scoring(vec![minimise(0)], false);
-    sc.policy = FailurePolicy::Penalty;
+    sc.policy = FailurePolicies::all(FailurePolicy::Penalty);
     sc.failure_penalty = 1e3;
     let mut ev = Evaluator::new(&p, sc, 1).unwrap();
     let out = ev.evaluate(pts.clone(), &|_| {}).unwrap();
@@ -339,10 +341,12 @@ fn failures_are_recorded_and_scored_by_the_declared_policy() {
     let mut ev = Evaluator::new(&p, sc, 1).unwrap();
     ev.evaluate(vec![Point::continuous(vec![0.9])], &|_| {})
         .unwrap();
-    assert!(matches!(&ev.records()[0].status, Status::Failed(r) if r.contains("`g` is NaN")));
+    assert!(
+        matches!(&ev.records()[0].status, Status::Failed(r) if r.to_string().contains("`g` is NaN"))
+    );
     // abort
     let mut sc = scoring(vec![minimise(0)], false);
-    sc.policy = FailurePolicy::Abort;
+    sc.policy = FailurePolicies::all(FailurePolicy::Abort);
     let mut ev = Evaluator::new(&p, sc, 1).unwrap();
     let e = ev.evaluate(pts, &|_| {}).unwrap_err().to_string();
     assert!(

@@ -284,7 +284,7 @@ fn the_joint_calibration_runs_both_vehicles_on_one_hull() {
         robosalmon::config::VehicleConfig::load(&out.join(f).to_string_lossy(), &[]).unwrap()
     };
     let hull = |c: &robosalmon::config::VehicleConfig| {
-        let t: toml::Table = toml::from_str(&c.resolved_toml).unwrap();
+        let t: toml::Table = toml::from_str(&c.resolved_toml()).unwrap();
         t["hull"].clone()
     };
     let (bt, bp) = (load("best_tendon.toml"), load("best_propeller.toml"));

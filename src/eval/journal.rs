@@ -14,7 +14,7 @@ use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
 
-use super::{Record, Status};
+use super::{DesignKey, EvalFailure, Record, Status};
 use crate::optim::Point;
 
 /// The first line: identifies the study the journal belongs to.
@@ -33,7 +33,7 @@ pub struct JournalEntry {
     #[serde(rename = "i")]
     pub index: usize,
     /// Design key.
-    pub key: String,
+    pub key: DesignKey,
     /// Continuous genes.
     #[serde(rename = "u")]
     pub unit: Vec<f64>,
@@ -42,9 +42,9 @@ pub struct JournalEntry {
     pub level: Vec<usize>,
     /// Evaluated successfully.
     pub ok: bool,
-    /// Failure reason.
+    /// Why it failed, tagged by class (`{"class": "diverged", …}`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reason: Option<String>,
+    pub failure: Option<EvalFailure>,
     /// Cache source.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from: Option<usize>,
@@ -65,17 +65,17 @@ impl JournalEntry {
     /// From a record.
     #[must_use]
     pub fn from_record(r: &Record) -> Self {
-        let (ok, reason) = match &r.status {
-            Status::Ok => (true, None),
-            Status::Failed(s) => (false, Some(s.clone())),
+        let failure = match &r.status {
+            Status::Ok => None,
+            Status::Failed(f) => Some(f.clone()),
         };
         Self {
             index: r.index,
             key: r.key.clone(),
             unit: r.point.unit.clone(),
             level: r.point.level.clone(),
-            ok,
-            reason,
+            ok: failure.is_none(),
+            failure,
             from: r.cached_from,
             metrics: r
                 .metrics
@@ -112,8 +112,9 @@ impl JournalEntry {
     }
 }
 
-/// Journal format version: 2 adds a checksum to every line.
-pub const FORMAT: u32 = 2;
+/// Journal format version: 2 adds a checksum to every line; 3 keys designs by bit patterns
+/// and stores failures tagged by class.
+pub const FORMAT: u32 = 3;
 
 /// One journal line: the JSON text, a tab, and the FNV-1a 64-bit checksum of the JSON in 16
 /// hex digits (JSON never holds a raw tab, so the last tab splits them).
@@ -231,6 +232,13 @@ impl Journal {
                 let h: Header = serde_json::from_str(json).map_err(|e| {
                     format!("{}:1: not a robosalmon journal header: {e}", path.display())
                 })?;
+                if h.robosalmon_journal != FORMAT {
+                    return Err(format!(
+                        "{}: journal format {} was written by another version of robosalmon (this one reads format {FORMAT}); run without --resume to start again",
+                        path.display(),
+                        h.robosalmon_journal
+                    ));
+                }
                 if h.fingerprint != fingerprint {
                     return Err(format!(
                         "{}: the journal belongs to a different study or model version \

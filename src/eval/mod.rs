@@ -15,6 +15,7 @@
 //!   limit, a non-finite metric an objective needs) is recorded with its reason and scored by
 //!   the study's declared [`FailurePolicy`].
 
+pub mod failure;
 pub mod journal;
 #[cfg(feature = "mpi")]
 pub mod mpi;
@@ -26,19 +27,53 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::optim::{Outcome, Point};
+use crate::sim::Deadline;
+pub use failure::{EvalFailure, FailureClass, FailurePolicies, FailurePolicy, OnFailure};
 pub use journal::{Journal, JournalEntry};
+
+/// What identifies a design for the cache and the journal: bit patterns, so two points are
+/// the same design exactly when they decode to the same values. The model version is part
+/// of the journal's fingerprint, not of each key.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct DesignKey(pub Vec<u64>);
+
+impl DesignKey {
+    /// The key of a point taken as it is: the bits of each coordinate, then each level.
+    #[must_use]
+    pub fn of_point(p: &Point) -> Self {
+        Self(
+            p.unit
+                .iter()
+                .map(|u| u.to_bits())
+                .chain(p.level.iter().map(|&l| l as u64))
+                .collect(),
+        )
+    }
+}
+
+impl std::fmt::Display for DesignKey {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let words: Vec<String> = self.0.iter().map(|w| format!("{w:016x}")).collect();
+        f.write_str(&words.join(":"))
+    }
+}
 
 /// What the evaluator evaluates: a point → named metrics.
 pub trait Problem: Sync {
     /// Metric names, in the order [`Problem::evaluate`] returns them.
     fn metric_names(&self) -> &[String];
-    /// A key identifying the design and the model (cache and journal matching).
-    fn key(&self, point: &Point) -> String;
-    /// Evaluates one point; `Err` carries the reason it failed.
+    /// The design a point stands for (cache and journal matching); by default the point's
+    /// own bits.
+    fn key(&self, point: &Point) -> DesignKey {
+        DesignKey::of_point(point)
+    }
+    /// Evaluates one point, stopping with [`EvalFailure::TimeLimit`] once `deadline` has
+    /// passed.
     ///
     /// # Errors
     /// Any failure of the design (invalid parameters, diverging simulation, time limit).
-    fn evaluate(&self, point: &Point) -> Result<Vec<f64>, String>;
+    fn evaluate(&self, point: &Point, deadline: Option<Deadline>) -> Result<Vec<f64>, EvalFailure>;
 }
 
 /// How many ranks the launcher (Open MPI's `mpirun`, Slurm's `srun`, a PMI launcher) started
@@ -54,7 +89,7 @@ pub fn launched_ranks() -> usize {
 
 /// What `Farm::evaluate` reports for one point: its position in the batch, the result, and
 /// the wall time of the evaluation (s).
-pub type FarmResult = (usize, Result<Vec<f64>, String>, f64);
+pub type FarmResult = (usize, Result<Vec<f64>, EvalFailure>, f64);
 
 /// Somewhere else to simulate new points: the worker ranks of an MPI job (`--features mpi`).
 /// Without a farm the evaluator uses its own rayon pool. A farm must not change results: it
@@ -73,19 +108,6 @@ pub trait Farm {
 
     /// Threads evaluating in all (for the summary).
     fn threads(&self) -> usize;
-}
-
-/// What a failed evaluation scores.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum FailurePolicy {
-    /// Worse than every successful design: +∞ cost, infinite violation.
-    #[default]
-    Worst,
-    /// The declared `failure_penalty` as its cost.
-    Penalty,
-    /// Stop the study with the failure's reason.
-    Abort,
 }
 
 /// Minimise `sign · weight · metric / scale`, or, with a target, `weight · ((metric −
@@ -145,8 +167,8 @@ pub struct Scoring {
     pub objectives: Vec<Objective>,
     /// Constraints.
     pub constraints: Vec<Constraint>,
-    /// Failure policy.
-    pub policy: FailurePolicy,
+    /// Failure policy of each class of failure.
+    pub policy: FailurePolicies,
     /// Cost under [`FailurePolicy::Penalty`].
     pub failure_penalty: f64,
     /// Penalty per unit violation in [`Outcome::penalised`].
@@ -162,7 +184,7 @@ pub enum Status {
     /// Evaluated.
     Ok,
     /// Failed, with the reason.
-    Failed(String),
+    Failed(EvalFailure),
 }
 
 impl Scoring {
@@ -172,15 +194,15 @@ impl Scoring {
     pub fn score(
         &self,
         point: &Point,
-        result: &Result<Vec<f64>, String>,
+        result: &Result<Vec<f64>, EvalFailure>,
     ) -> (Status, Outcome, Vec<f64>) {
         let n_obj = if self.multi_objective {
             self.objectives.len()
         } else {
             1
         };
-        let fail = |reason: String| {
-            let outcome = match self.policy {
+        let fail = |reason: EvalFailure| {
+            let outcome = match self.policy.of(&reason) {
                 FailurePolicy::Penalty => Outcome {
                     objectives: vec![self.failure_penalty; n_obj],
                     violation: 0.0,
@@ -209,7 +231,10 @@ impl Scoring {
             .chain(self.constraints.iter().map(|c| (c.index, &c.metric)));
         for (i, name) in needed {
             if !m[i].is_finite() {
-                return fail(format!("metric `{name}` is {}", m[i]));
+                return fail(EvalFailure::MetricUndefined {
+                    metric: name.clone(),
+                    value: m[i].to_string(),
+                });
             }
         }
         let terms: Vec<f64> = self
@@ -277,7 +302,7 @@ pub struct Record {
     /// Batch it was asked in.
     pub batch: usize,
     /// Design key.
-    pub key: String,
+    pub key: DesignKey,
     /// The point.
     pub point: Point,
     /// Status.
@@ -333,7 +358,7 @@ pub struct Evaluator<'p, P: Problem> {
     farm: Option<&'p dyn Farm>,
     time_limit_s: Option<f64>,
     records: Vec<Record>,
-    cache: HashMap<String, usize>,
+    cache: HashMap<DesignKey, usize>,
     journal: Option<Journal>,
     replay: HashMap<usize, JournalEntry>,
     batch: usize,
@@ -417,13 +442,13 @@ impl<'p, P: Problem> Evaluator<'p, P> {
         self.batch += 1;
         // 1. Decide, in batch order, what answers each point.
         enum Source {
-            Journal(JournalEntry),
+            Journal(Box<JournalEntry>),
             Cache(usize),
             New,
         }
-        let keys: Vec<String> = points.iter().map(|p| self.problem.key(p)).collect();
+        let keys: Vec<DesignKey> = points.iter().map(|p| self.problem.key(p)).collect();
         let mut sources = Vec::with_capacity(points.len());
-        let mut first_in_batch: HashMap<&str, usize> = HashMap::new();
+        let mut first_in_batch: HashMap<&DesignKey, usize> = HashMap::new();
         for (j, key) in keys.iter().enumerate() {
             let index = start + j;
             if let Some(e) = self.replay.remove(&index) {
@@ -434,10 +459,10 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                         e.key
                     )));
                 }
-                sources.push(Source::Journal(e));
+                sources.push(Source::Journal(Box::new(e)));
             } else if let Some(&i) = self.cache.get(key) {
                 sources.push(Source::Cache(i));
-            } else if let Some(&i) = first_in_batch.get(key.as_str()) {
+            } else if let Some(&i) = first_in_batch.get(key) {
                 sources.push(Source::Cache(i));
             } else {
                 first_in_batch.insert(key, index);
@@ -456,7 +481,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             .map(|(j, _)| j)
             .collect();
         // One completed evaluation → its record, journaled and observed.
-        let finish = |j: usize, result: Result<Vec<f64>, String>, wall_s: f64| {
+        let finish = |j: usize, result: Result<Vec<f64>, EvalFailure>, wall_s: f64| {
             let (status, outcome, violations) = scoring.score(&points[j], &result);
             let metrics = result.unwrap_or_else(|_| vec![f64::NAN; problem.metric_names().len()]);
             let rec = Record {
@@ -499,8 +524,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                 new.par_iter()
                     .map(|&j| {
                         let t0 = Instant::now();
-                        let result =
-                            crate::sim::with_deadline(limit, || problem.evaluate(&points[j]));
+                        let result = problem.evaluate(&points[j], limit.map(Deadline::after));
                         finish(j, result, t0.elapsed().as_secs_f64())
                     })
                     .collect()
@@ -525,10 +549,9 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                 }
                 Source::Journal(e) => {
                     self.counts.replayed += 1;
-                    let result = if e.ok {
-                        Ok(e.metrics())
-                    } else {
-                        Err(e.reason.clone().unwrap_or_default())
+                    let result = match &e.failure {
+                        None => Ok(e.metrics()),
+                        Some(f) => Err(f.clone()),
                     };
                     let (status, outcome, violations) = self.scoring.score(&points[j], &result);
                     let rec = Record {
@@ -584,10 +607,13 @@ impl<'p, P: Problem> Evaluator<'p, P> {
         if let Some(jr) = &self.journal {
             jr.sync().map_err(EvalError::Journal)?;
         }
-        if self.scoring.policy == FailurePolicy::Abort {
+        if self.scoring.policy.any(FailurePolicy::Abort) {
+            let policy = self.scoring.policy;
             let failed = self.records[start..].iter().find_map(|r| match &r.status {
-                Status::Failed(reason) => Some((r.index, reason.clone())),
-                Status::Ok => None,
+                Status::Failed(f) if policy.of(f) == FailurePolicy::Abort => {
+                    Some((r.index, f.to_string()))
+                }
+                _ => None,
             });
             if let Some((index, reason)) = failed {
                 return Err(EvalError::Aborted { index, reason });

@@ -69,9 +69,8 @@ struct Task {
 #[derive(Serialize, Deserialize)]
 struct Answer {
     j: usize,
-    ok: bool,
     metrics: Vec<u64>,
-    reason: String,
+    failure: Option<super::EvalFailure>,
     wall_s: u64,
 }
 
@@ -220,23 +219,22 @@ impl Cluster {
                             outstanding += 1;
                             scope.spawn(move |_| {
                                 let t0 = Instant::now();
-                                let r = crate::sim::with_deadline(time_limit_s, || {
-                                    problem.evaluate(&point)
-                                });
+                                let r = problem.evaluate(
+                                    &point,
+                                    time_limit_s.map(crate::sim::Deadline::after),
+                                );
                                 let wall_s = t0.elapsed().as_secs_f64().to_bits();
                                 let a = match r {
                                     Ok(m) => Answer {
                                         j: t.j,
-                                        ok: true,
                                         metrics: m.into_iter().map(f64::to_bits).collect(),
-                                        reason: String::new(),
+                                        failure: None,
                                         wall_s,
                                     },
-                                    Err(reason) => Answer {
+                                    Err(f) => Answer {
                                         j: t.j,
-                                        ok: false,
                                         metrics: Vec::new(),
-                                        reason,
+                                        failure: Some(f),
                                         wall_s,
                                     },
                                 };
@@ -335,10 +333,9 @@ impl Farm for MpiFarm<'_> {
                 self.send_task(r, j, p)?;
                 inflight[r] += 1;
             }
-            let result = if a.ok {
-                Ok(a.metrics.into_iter().map(f64::from_bits).collect())
-            } else {
-                Err(a.reason)
+            let result = match a.failure {
+                None => Ok(a.metrics.into_iter().map(f64::from_bits).collect()),
+                Some(f) => Err(f),
             };
             done((a.j, result, f64::from_bits(a.wall_s)))?;
         }

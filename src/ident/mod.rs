@@ -267,7 +267,7 @@ impl Identification {
             p => dir.join(p).to_string_lossy().into_owned(),
         };
         let baseline = VehicleConfig::load(&vehicle_arg, &file.set)?;
-        let tree: toml::Table = toml::from_str(&baseline.resolved_toml).unwrap_or_default();
+        let tree: toml::Table = baseline.tree().clone();
         let mut initial = Vec::new();
         for (i, p) in file.parameters.iter_mut().enumerate() {
             let current = p
@@ -432,7 +432,10 @@ impl Identification {
                 })
             };
             let sets = model::run_sets(baseline.kind(), r).map_err(&data_err)?;
-            let cfg = VehicleConfig::from_text(&baseline.path, &baseline.resolved_toml, &sets)
+            let cfg = baseline
+                .spec
+                .parse_sets(&sets)
+                .and_then(|d| baseline.spec.build(&d))
                 .map_err(|e| match e {
                     LoadError::Invalid { source, .. } => {
                         data_err(format!("its inputs make the vehicle invalid: {source}"))
@@ -509,12 +512,10 @@ impl Identification {
     /// # Errors
     /// An invalid parameter set.
     pub fn vehicle(&self, theta: &[f64]) -> Result<VehicleConfig, String> {
-        VehicleConfig::from_text(
-            &self.baseline.path,
-            &self.baseline.resolved_toml,
-            &self.sets(theta),
-        )
-        .map_err(|e| e.to_string())
+        let spec = &self.baseline.spec;
+        spec.parse_sets(&self.sets(theta))
+            .and_then(|d| spec.build(&d))
+            .map_err(|e| e.to_string())
     }
 
     /// Model channels of every run at `theta`.
@@ -526,9 +527,11 @@ impl Identification {
         for r in &self.runs {
             let mut sets = self.sets(theta);
             sets.extend(model::run_sets(self.baseline.kind(), r)?);
-            let cfg =
-                VehicleConfig::from_text(&self.baseline.path, &self.baseline.resolved_toml, &sets)
-                    .map_err(|e| e.to_string())?;
+            let spec = &self.baseline.spec;
+            let cfg = spec
+                .parse_sets(&sets)
+                .and_then(|d| spec.build(&d))
+                .map_err(|e| e.to_string())?;
             out.push(model::simulate_run(&cfg, r)?);
         }
         Ok(out)
@@ -846,11 +849,18 @@ impl crate::eval::Problem for StartCost<'_> {
     fn metric_names(&self) -> &[String] {
         &self.names
     }
-    fn key(&self, p: &crate::optim::Point) -> String {
-        self.id.sets(&self.theta(p)).join(";")
+    fn key(&self, p: &crate::optim::Point) -> crate::eval::DesignKey {
+        crate::eval::DesignKey(self.theta(p).iter().map(|x| x.to_bits()).collect())
     }
-    fn evaluate(&self, p: &crate::optim::Point) -> Result<Vec<f64>, String> {
-        self.id.residuals(&self.theta(p)).map(|r| vec![cost(&r)])
+    fn evaluate(
+        &self,
+        p: &crate::optim::Point,
+        _deadline: Option<crate::sim::Deadline>,
+    ) -> Result<Vec<f64>, crate::eval::EvalFailure> {
+        self.id
+            .residuals(&self.theta(p))
+            .map(|r| vec![cost(&r)])
+            .map_err(crate::eval::EvalFailure::from)
     }
 }
 
@@ -927,7 +937,7 @@ pub fn fit_with(
             scale: 1.0,
         }],
         constraints: Vec::new(),
-        policy: crate::eval::FailurePolicy::Worst,
+        policy: crate::eval::FailurePolicies::default(),
         failure_penalty: 0.0,
         constraint_penalty: 0.0,
         multi_objective: false,

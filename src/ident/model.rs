@@ -246,7 +246,10 @@ pub fn synth(
             inputs: p.inputs.iter().map(|(k, x)| (*k, vec![*x; n])).collect(),
         };
         let sets = run_sets(truth.kind(), &run)?;
-        let cfg = VehicleConfig::from_text(&truth.path, &truth.resolved_toml, &sets)
+        let cfg = truth
+            .spec
+            .parse_sets(&sets)
+            .and_then(|d| truth.spec.build(&d))
             .map_err(|e| e.to_string())?;
         let clean = simulate_run(&cfg, &run)?;
         for (c, sd) in &p.channels {

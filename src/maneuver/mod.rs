@@ -216,8 +216,8 @@ impl ManeuverSettings {
     pub fn check_work(&self, sim: &SimSettings) -> Result<(), ParamError> {
         self.validate()?;
         let fine = SimSettings {
-            dt_fast_s: sim.dt_fast_s,
             dt_vehicle_s: sim.dt_fast_s,
+            ..*sim
         };
         crate::error::check(
             self.step.hold_s >= 2.0 * sim.dt_fast_s,
@@ -644,8 +644,8 @@ pub fn servo_step<V: Vehicle>(
     s: &StepSettings,
 ) -> Result<(StepMetrics, Trajectory), SimError> {
     let fine = SimSettings {
-        dt_fast_s: sim.dt_fast_s,
         dt_vehicle_s: sim.dt_fast_s,
+        ..*sim
     };
     let a = s.amplitude_deg.to_radians();
     let t0 = STEP_LEAD_S;

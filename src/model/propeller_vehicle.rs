@@ -110,7 +110,7 @@ pub struct PropellerVehicle {
     /// Hull.
     pub hull: Hull,
     /// Propeller characteristic.
-    pub table: PropellerTable,
+    pub table: std::sync::Arc<PropellerTable>,
     /// Rudder servo.
     pub rudder_servo: Servo,
     inertia_motor_kg_m2: f64,
@@ -132,11 +132,15 @@ pub struct PropellerFast {
 }
 
 impl PropellerVehicleParams {
-    /// Validates everything and builds the runtime vehicle with an already loaded `table`.
+    /// Validates everything and builds the runtime vehicle with an already loaded `table`
+    /// (shared by every design of one vehicle file).
     ///
     /// # Errors
     /// The first failing rule, by key path.
-    pub fn build(&self, table: PropellerTable) -> Result<PropellerVehicle, ParamError> {
+    pub fn build(
+        &self,
+        table: std::sync::Arc<PropellerTable>,
+    ) -> Result<PropellerVehicle, ParamError> {
         self.hull.validate()?;
         self.motor.validate("motor")?;
         let pp = &self.propulsion;
@@ -216,7 +220,7 @@ impl PropellerVehicle {
             self.p.environment.water_density_kg_m3,
             pp.torque_per_thrust_m,
         );
-        match self.table {
+        match *self.table {
             PropellerTable::OpenWater { .. } => scale_corrected(
                 t,
                 q,

@@ -316,10 +316,8 @@ pub fn simulate(setup: &Setup, entries: &[Entry]) -> Result<Simulated, ReportErr
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); TRACE_COLUMNS.len()];
     let mut busy = 0.0;
     for (i, e) in entries.iter().enumerate() {
-        let tree: toml::Table =
-            toml::from_str(&e.cfg.resolved_toml).map_err(|x| werr(&e.cfg.path, x))?;
         let mut flat = Vec::new();
-        flatten(&tree, &mut flat);
+        flatten(e.cfg.tree(), &mut flat);
         let notes = e
             .provenance_file
             .as_ref()
@@ -393,7 +391,7 @@ pub fn simulate(setup: &Setup, entries: &[Entry]) -> Result<Simulated, ReportErr
             kind: e.cfg.kind(),
             file: display_path(&e.cfg.path),
             resolved: file_name,
-            hull_file: e.cfg.hull_file.as_deref().map(display_path),
+            hull_file: e.cfg.hull_file().map(display_path),
             dt_fast_s: e.cfg.sim.dt_fast_s,
             dt_vehicle_s: e.cfg.sim.dt_vehicle_s,
             parameters,
@@ -1314,8 +1312,7 @@ pub fn load_file(path: &Path, text: &str) -> Result<(Setup, Vec<Entry>, PathBuf)
             p if Path::new(p).is_absolute() => p.to_string(),
             p => dir.join(p).to_string_lossy().into_owned(),
         };
-        let tree: toml::Table = toml::from_str(&VehicleConfig::load(&arg, &[])?.resolved_toml)
-            .map_err(|e| spec_err(0, e.to_string()))?;
+        let tree: toml::Table = VehicleConfig::load(&arg, &[])?.tree().clone();
         bases.push((arg, tree));
     }
     // A comparison-wide override applies to every vehicle that has its key.

@@ -51,8 +51,7 @@ pub fn write_identification(
     let u = &fit.uncertainty;
     let sim = id.simulate(th).map_err(|e| err(dir, e))?;
     // fit.toml
-    let mut cfg = id.vehicle(th).map_err(|e| err(dir, e))?;
-    cfg.annotations.clone_from(&id.baseline.annotations);
+    let cfg = id.vehicle(th).map_err(|e| err(dir, e))?;
     let (fitted, table) = cfg.portable_toml(Some("propeller_table.csv"));
     if let Some(t) = table {
         let dst = dir.join("propeller_table.csv");

@@ -63,7 +63,7 @@ pub fn evaluations_frame(study: &Study, res: &StudyResult) -> PolarsResult<DataF
             r.iter()
                 .map(|x| match &x.status {
                     Status::Ok => String::new(),
-                    Status::Failed(s) => s.clone(),
+                    Status::Failed(s) => s.to_string(),
                 })
                 .collect::<Vec<_>>(),
         ),
@@ -78,8 +78,8 @@ pub fn evaluations_frame(study: &Study, res: &StudyResult) -> PolarsResult<DataF
             r.iter().map(|x| x.wall_s).collect::<Vec<_>>(),
         ),
     ];
-    let designs: Vec<Vec<DesignValue>> = r.iter().map(|x| study.design(&x.point).1).collect();
-    for (k, v) in study.variables.iter().enumerate() {
+    let designs: Vec<Vec<DesignValue>> = r.iter().map(|x| study.design(&x.point)).collect();
+    for (k, v) in study.design_space.variables.iter().enumerate() {
         let name: PlSmallStr = v.name().into();
         if v.is_continuous() {
             let vals: Vec<f64> = designs
@@ -140,8 +140,9 @@ pub fn evaluations_frame(study: &Study, res: &StudyResult) -> PolarsResult<DataF
 }
 
 fn design_json(study: &Study, rec: &Record) -> serde_json::Value {
-    let (_, values) = study.design(&rec.point);
+    let values = study.design(&rec.point);
     let design: serde_json::Map<String, serde_json::Value> = study
+        .design_space
         .variables
         .iter()
         .zip(values)
@@ -202,7 +203,7 @@ pub fn summary_json(study: &Study, res: &StudyResult) -> serde_json::Value {
         "study": study.file.name,
         "description": study.file.description,
         "kind": format!("{:?}", study.kind).to_lowercase(),
-        "method": study.method,
+        "method": study.method.name(),
         "seed": study.file.seed,
         "budget": study.file.budget,
         "model_version": crate::config::MODEL_VERSION,
@@ -233,7 +234,7 @@ pub fn summary_json(study: &Study, res: &StudyResult) -> serde_json::Value {
             .collect::<Vec<_>>(),
         "pareto_front": res.pareto,
         "layout": {
-            "variables": study.variables.iter().map(|v| json!({"name": v.name(), "continuous": v.is_continuous()})).collect::<Vec<_>>(),
+            "variables": study.design_space.variables.iter().map(|v| json!({"name": v.name(), "continuous": v.is_continuous()})).collect::<Vec<_>>(),
             "metrics": study.metric_names,
             "objectives": study.objectives.iter().map(|o| json!({
                 "metric": o.metric,
@@ -272,16 +273,14 @@ pub fn summary_json(study: &Study, res: &StudyResult) -> serde_json::Value {
 /// # Errors
 /// The design does not rebuild (it was evaluated, so this is not expected).
 pub fn best_toml(study: &Study, m: usize, rec: &Record) -> Result<String, StudyError> {
-    let mut cfg = study
+    let cfg = study
         .member_vehicle(m, &rec.point)
         .map_err(|e| err(&study.path, e))?;
-    cfg.annotations
-        .clone_from(&study.members[m].cfg.annotations);
     let table = study
         .member_file("propeller_table", m)
         .replace(".toml", ".csv");
     let (text, _) = cfg.portable_toml(Some(&table));
-    let (_, values) = study.design(&rec.point);
+    let values = study.design(&rec.point);
     let mut head = if rec.outcome.violation > 0.0 {
         format!(
             "# NO FEASIBLE DESIGN in study `{}` ({}): this is the least-violating design, evaluation {} (total violation {}).\n",
@@ -293,7 +292,7 @@ pub fn best_toml(study: &Study, m: usize, rec: &Record) -> Result<String, StudyE
             study.file.name, study.method, rec.index
         )
     };
-    for (v, d) in study.variables.iter().zip(values) {
+    for (v, d) in study.design_space.variables.iter().zip(values) {
         head.push_str(&format!("#   {} = {d}\n", v.name()));
     }
     for o in &study.objectives {
@@ -342,12 +341,11 @@ pub fn write_study(dir: &Path, study: &Study, res: &StudyResult) -> Result<(), S
     // The best design against the baseline on every manoeuvre, then the report.
     if let Some(i) = res.best {
         let mut entries = Vec::new();
-        let (_, values) = study.design(&res.records[i].point);
+        let values = study.design(&res.records[i].point);
         for (m, member) in study.members.iter().enumerate() {
-            let mut best = study
+            let best = study
                 .member_vehicle(m, &res.records[i].point)
                 .map_err(|e| err(&study.path, e))?;
-            best.annotations.clone_from(&member.cfg.annotations);
             let name = |what: &str| {
                 if member.label.is_empty() {
                     what.to_string()
@@ -359,7 +357,7 @@ pub fn write_study(dir: &Path, study: &Study, res: &StudyResult) -> Result<(), S
             base.provenance_file = Some(member.cfg.path.clone());
             let mut opt = Entry::new(name("best"), best);
             opt.provenance_file = Some(member.cfg.path.clone());
-            for (v, d) in study.variables.iter().zip(values.iter()) {
+            for (v, d) in study.design_space.variables.iter().zip(values.iter()) {
                 let note = format!("design variable `{}` of this study = {d}", v.name());
                 let keys: Vec<String> = match v {
                     crate::study::Variable::Real { key, .. }

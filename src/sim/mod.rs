@@ -21,7 +21,7 @@ use crate::math::{rk4_step, rzyx, tzyx, Eta, Nu, Tau, Vector3};
 use crate::model::hull::Hull;
 use crate::model::vehicle::{Channels, FastOut, Input, Vehicle};
 
-/// Step sizes of the two loops.
+/// Step sizes of the two loops, and the wall-clock deadline a run must meet.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimSettings {
@@ -29,6 +29,34 @@ pub struct SimSettings {
     pub dt_fast_s: f64,
     /// Vehicle step (s); an integer multiple of `dt_fast_s`.
     pub dt_vehicle_s: f64,
+    /// A run still going at this deadline stops with [`SimError::TimeLimit`] (the study
+    /// evaluator's limit per evaluation); not part of a vehicle file.
+    #[serde(skip)]
+    pub deadline: Option<Deadline>,
+}
+
+/// A wall-clock deadline: the instant it passes and the limit it was set from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Deadline {
+    at: std::time::Instant,
+    limit_s: f64,
+}
+
+impl Deadline {
+    /// The deadline `limit_s` seconds from now.
+    #[must_use]
+    pub fn after(limit_s: f64) -> Self {
+        Self {
+            at: std::time::Instant::now() + std::time::Duration::from_secs_f64(limit_s),
+            limit_s,
+        }
+    }
+
+    /// The limit (s) if the deadline has passed.
+    #[must_use]
+    pub fn passed(&self) -> Option<f64> {
+        (std::time::Instant::now() > self.at).then_some(self.limit_s)
+    }
 }
 
 impl SimSettings {
@@ -104,6 +132,7 @@ impl SimSettings {
         Self {
             dt_fast_s: 0.5 * self.dt_fast_s,
             dt_vehicle_s: 0.5 * self.dt_vehicle_s,
+            deadline: self.deadline,
         }
     }
 }
@@ -200,41 +229,13 @@ pub fn state_rate(hull: &Hull, x: &SVector<f64, 12>, tau: &Tau) -> SVector<f64, 
     d
 }
 
-thread_local! {
-    static DEADLINE: std::cell::Cell<Option<(std::time::Instant, f64)>> =
-        const { std::cell::Cell::new(None) };
-}
-
-/// Runs `f` with a wall-clock limit on every [`simulate`] call it makes on this thread: a run
-/// still going after `limit_s` seconds stops with [`SimError::TimeLimit`]. The study
-/// evaluator uses it for its per-evaluation time limit. The clock is read every 64 vehicle
-/// steps, so the check costs nothing measurable.
-pub fn with_deadline<T>(limit_s: Option<f64>, f: impl FnOnce() -> T) -> T {
-    let previous = DEADLINE.with(|d| {
-        d.replace(limit_s.map(|l| {
-            (
-                std::time::Instant::now() + std::time::Duration::from_secs_f64(l),
-                l,
-            )
-        }))
-    });
-    let out = f();
-    DEADLINE.with(|d| d.set(previous));
-    out
-}
-
-fn past_deadline() -> Option<f64> {
-    DEADLINE
-        .with(std::cell::Cell::get)
-        .and_then(|(at, limit)| (std::time::Instant::now() > at).then_some(limit))
-}
-
 /// Runs the multirate simulation from rest at the origin for `t_end_s`, asking `control` for
-/// the demand at the start of every vehicle step (it sees t, η and ν).
+/// the demand at the start of every vehicle step (it sees t, η and ν). The settings'
+/// deadline is checked every 64 vehicle steps, so the check costs nothing measurable.
 ///
 /// # Errors
-/// [`SimError::NonFinite`] as soon as a state stops being finite; a settings error if the
-/// steps are invalid.
+/// [`SimError::NonFinite`] as soon as a state stops being finite; [`SimError::TimeLimit`]
+/// once the deadline has passed; a settings error if the steps are invalid.
 pub fn simulate<V: Vehicle>(
     vehicle: &V,
     settings: &SimSettings,
@@ -264,7 +265,7 @@ pub fn simulate<V: Vehicle>(
     for k in 0..steps {
         let t = k as f64 * h;
         if k % 64 == 63 {
-            if let Some(limit_s) = past_deadline() {
+            if let Some(limit_s) = settings.deadline.and_then(|d| d.passed()) {
                 return Err(SimError::TimeLimit { t_s: t, limit_s });
             }
         }

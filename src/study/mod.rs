@@ -16,17 +16,18 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use crate::config::{VehicleConfig, MODEL_VERSION};
-use crate::eval::{Counts, EvalError, Evaluator, Journal, Problem, Record, Scoring, Status};
-use crate::optim::argmin_adapter::{
-    NelderMead, NelderMeadSettings, ParticleSwarm, ParticleSwarmSettings,
+use crate::eval::{
+    Counts, DesignKey, EvalError, EvalFailure, Evaluator, Journal, Problem, Record, Scoring, Status,
 };
-use crate::optim::de::{DeSettings, DifferentialEvolution};
-use crate::optim::doe::{Grid, LatinHypercube, Morris, Sobol};
-use crate::optim::enumerate::Enumerate;
-use crate::optim::nsga2::{Nsga2, Nsga2Settings};
-use crate::optim::{OptimError, Optimiser, Outcome, Point, Space};
+use crate::optim::{OptimError, Optimiser, Outcome, Point};
 use crate::outdir::Output;
-pub use spec::{SpecError, Study, StudyFile, StudyKind, Variable};
+use crate::sim::{Deadline, SimSettings};
+pub mod design;
+pub mod method;
+
+pub use design::{DesignSpace, DesignValue, Variable};
+pub use method::{Method, SensitivityMethod, MAX_POPULATION};
+pub use spec::{SpecError, Study, StudyFile, StudyKind};
 
 /// Errors of a study run.
 #[derive(Debug, thiserror::Error)]
@@ -57,302 +58,24 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> StudyError + '_ {
     }
 }
 
-fn settings<T: serde::de::DeserializeOwned>(table: &toml::Table) -> Result<T, OptimError> {
-    toml::Value::Table(table.clone())
-        .try_into::<T>()
-        .map_err(|e| {
-            let reason = e.message().replace('\n', " ").trim().to_string();
-            let key = reason.split('`').nth(1).unwrap_or("method").to_string();
-            OptimError::BadSetting { key, reason }
-        })
-}
-
-/// Settings of the DOE samplers.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct SamplerSettings {
-    /// Sobol': random digital shift.
-    #[serde(default)]
-    scramble: bool,
-    /// Grid: points per real axis.
-    #[serde(default)]
-    points_per_axis: Option<usize>,
-    /// Morris: grid levels.
-    #[serde(default)]
-    levels: Option<usize>,
-}
-
-/// Inner method of `enumerate`.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct EnumerateSettings {
-    inner: String,
-    #[serde(default)]
-    initial_step: Option<f64>,
-    #[serde(default)]
-    sd_tolerance: Option<f64>,
-}
-
-/// Largest population (or swarm) of a method: it is allocated before anything runs.
-pub const MAX_POPULATION: usize = 100_000;
-
-/// Builds the study's method from its settings.
+/// Builds the study's method on its design space, from its initial point.
 ///
 /// # Errors
 /// Bad settings for this space, or a method that cannot handle it.
 pub fn build_optimiser(study: &Study) -> Result<Box<dyn Optimiser>, OptimError> {
-    let space = study.space();
-    let budget = study.file.budget;
-    let seed = study.file.seed;
-    let s = &study.settings;
-    let initial = study.initial_point();
-    let only_continuous = |method: &'static str| {
-        if space.categorical.is_empty() {
-            Ok(())
-        } else {
-            Err(OptimError::Unsupported {
-                method,
-                what: "categorical or catalogue variables".into(),
-            })
-        }
-    };
-    // A population is allocated (and its first generation asked) before anything runs.
-    let cap = |key: &'static str, n: usize| -> Result<(), OptimError> {
-        if n > MAX_POPULATION {
-            return Err(OptimError::Setting {
-                key,
-                value: n.to_string(),
-                reason: format!("at most {MAX_POPULATION}"),
-            });
-        }
-        Ok(())
-    };
-    if budget > crate::error::limits::MAX_BUDGET {
-        return Err(OptimError::Setting {
-            key: "budget",
-            value: budget.to_string(),
-            reason: format!(
-                "at most {} evaluations per run",
-                crate::error::limits::MAX_BUDGET
-            ),
-        });
-    }
-    Ok(match study.method.as_str() {
-        "nelder_mead" => Box::new(NelderMead::new(
-            &space,
-            &initial,
-            &settings::<NelderMeadSettings>(s)?,
-            budget,
-        )?),
-        "particle_swarm" => {
-            let p = settings::<ParticleSwarmSettings>(s)?;
-            cap("particles", p.particles)?;
-            Box::new(ParticleSwarm::new(&space, &p, budget, seed)?)
-        }
-        "differential_evolution" => {
-            let d = settings::<DeSettings>(s)?;
-            cap("population", d.population)?;
-            Box::new(DifferentialEvolution::new(space, d, budget, seed)?.with_initial(initial))
-        }
-        "nsga2" => {
-            let d = settings::<Nsga2Settings>(s)?;
-            cap("population", d.population)?;
-            Box::new(Nsga2::new(space, d, budget, seed)?.with_initial(initial))
-        }
-        "enumerate" => {
-            let e: EnumerateSettings = settings(s)?;
-            if e.inner != "nelder_mead" {
-                return Err(OptimError::Setting {
-                    key: "inner",
-                    value: e.inner,
-                    reason: "the inner method of enumerate is nelder_mead".into(),
-                });
-            }
-            let mut nm = NelderMeadSettings::default();
-            if let Some(x) = e.initial_step {
-                nm.initial_step = x;
-            }
-            if let Some(x) = e.sd_tolerance {
-                nm.sd_tolerance = x;
-            }
-            let start = Point::continuous(initial.unit.clone());
-            let factory = move |sub: &Space, b: usize| -> Result<Box<dyn Optimiser>, OptimError> {
-                Ok(Box::new(NelderMead::new(sub, &start, &nm, b)?))
-            };
-            Box::new(Enumerate::new(&space, budget, &factory)?)
-        }
-        "latin_hypercube" => {
-            let _: SamplerSettings = settings(s)?;
-            Box::new(LatinHypercube::new(space, budget, seed)?)
-        }
-        "sobol" => {
-            let x: SamplerSettings = settings(s)?;
-            Box::new(Sobol::new(space, budget, seed, x.scramble)?)
-        }
-        "grid" => {
-            let x: SamplerSettings = settings(s)?;
-            let per = x.points_per_axis.unwrap_or(5);
-            let size: usize = space
-                .continuous
-                .iter()
-                .map(|c| match c {
-                    crate::optim::Continuous::Real => per,
-                    crate::optim::Continuous::Integer(k) => *k,
-                })
-                .chain(space.categorical.iter().copied())
-                .try_fold(1usize, usize::checked_mul)
-                .unwrap_or(usize::MAX);
-            if size > budget {
-                return Err(OptimError::Setting {
-                    key: "budget",
-                    value: budget.to_string(),
-                    reason: if size == usize::MAX {
-                        "the grid has more points than can be counted; lower points_per_axis".into()
-                    } else {
-                        format!(
-                            "the grid has {size} points; raise the budget or lower points_per_axis"
-                        )
-                    },
-                });
-            }
-            Box::new(Grid::new(space.clone(), per)?)
-        }
-        "morris" => {
-            only_continuous("morris")?;
-            let x: SamplerSettings = settings(s)?;
-            let n = space.n_continuous();
-            let trajectories = budget / (n + 1);
-            if trajectories < 2 {
-                return Err(OptimError::Setting {
-                    key: "budget",
-                    value: budget.to_string(),
-                    reason: format!(
-                        "Morris needs at least 2 trajectories of n + 1 = {} points",
-                        n + 1
-                    ),
-                });
-            }
-            Box::new(Morris::new(
-                space,
-                trajectories,
-                x.levels.unwrap_or(4),
-                seed,
-            )?)
-        }
-        other => {
-            return Err(OptimError::Setting {
-                key: "method",
-                value: other.to_string(),
-                reason: "unknown method".into(),
-            })
-        }
-    })
-}
-
-/// A variable's value in a design.
-#[derive(Debug, Clone, PartialEq)]
-pub enum DesignValue {
-    /// Real or integer.
-    Number(f64),
-    /// A categorical value or catalogue level, as text.
-    Label(String),
-}
-
-impl std::fmt::Display for DesignValue {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            DesignValue::Number(x) => write!(f, "{x}"),
-            DesignValue::Label(s) => write!(f, "{s}"),
-        }
-    }
+    study.method.build(
+        &study.space(),
+        &study.initial_point(),
+        study.file.budget,
+        study.file.seed,
+    )
 }
 
 impl Study {
-    /// The design a point stands for: `key=value` overrides on the baseline, and each
-    /// variable's value.
+    /// Each variable's value at a point, as results show it.
     #[must_use]
-    pub fn design(&self, p: &Point) -> (Vec<String>, Vec<DesignValue>) {
-        let (sets, values) = self.design_by_variable(p);
-        (sets.into_iter().flatten().collect(), values)
-    }
-
-    /// The overrides of member `m` (index into `members`) for a point: each variable's
-    /// overrides if it applies to that member and the member has the key.
-    #[must_use]
-    pub fn member_sets(&self, m: usize, p: &Point) -> Vec<String> {
-        let (sets, _) = self.design_by_variable(p);
-        let tree = &self.members[m].tree;
-        sets.into_iter()
-            .zip(&self.scopes)
-            .filter(|(_, scope)| scope.is_none_or(|s| s == m))
-            .flat_map(|(s, _)| s)
-            .filter(|s| {
-                s.split_once('=')
-                    .is_some_and(|(k, _)| crate::provenance::value_at(tree, k).is_some())
-            })
-            .collect()
-    }
-
-    /// Overrides and value of each variable, in variable order.
-    fn design_by_variable(&self, p: &Point) -> (Vec<Vec<String>>, Vec<DesignValue>) {
-        let mut sets = Vec::new();
-        let mut values = Vec::new();
-        let (mut ci, mut ki) = (0, 0);
-        for v in &self.variables {
-            match v {
-                Variable::Real {
-                    key,
-                    lower,
-                    upper,
-                    log,
-                    ..
-                } => {
-                    let u = p.unit[ci].clamp(0.0, 1.0);
-                    ci += 1;
-                    let x = if *log {
-                        lower * (upper / lower).powf(u)
-                    } else {
-                        lower + u * (upper - lower)
-                    };
-                    sets.push(vec![format!("{key}={}", spec::format_f64(x))]);
-                    values.push(DesignValue::Number(x));
-                }
-                Variable::Integer {
-                    key, lower, upper, ..
-                } => {
-                    let u = p.unit[ci].clamp(0.0, 1.0);
-                    ci += 1;
-                    let n = upper - lower + 1;
-                    let x = lower + ((u * n as f64).floor() as i64).min(n - 1);
-                    sets.push(vec![format!("{key}={x}")]);
-                    values.push(DesignValue::Number(x as f64));
-                }
-                Variable::Categorical {
-                    key, values: vals, ..
-                } => {
-                    let val = &vals[p.level[ki]];
-                    ki += 1;
-                    sets.push(vec![format!("{key}={val}")]);
-                    values.push(DesignValue::Label(match val {
-                        toml::Value::String(s) => s.clone(),
-                        other => other.to_string(),
-                    }));
-                }
-                Variable::Catalogue {
-                    labels, sets: s, ..
-                } => {
-                    let l = p.level[ki];
-                    ki += 1;
-                    sets.push(
-                        s[l].iter()
-                            .map(|(k, x)| format!("{k}={}", spec::format_f64(*x)))
-                            .collect(),
-                    );
-                    values.push(DesignValue::Label(labels[l].clone()));
-                }
-            }
-        }
-        (sets, values)
+    pub fn design(&self, p: &Point) -> Vec<DesignValue> {
+        self.design_space.values(p)
     }
 
     /// The vehicle of a design (the first vehicle of a study of several).
@@ -372,8 +95,20 @@ impl Study {
         m: usize,
         p: &Point,
     ) -> Result<VehicleConfig, crate::error::LoadError> {
-        let member = &self.members[m];
-        VehicleConfig::from_text(&member.cfg.path, &member.text, &self.member_sets(m, p))
+        let spec = &self.members[m].cfg.spec;
+        let design = self.design_space.assignments(m, p).map_err(|message| {
+            crate::error::LoadError::Override {
+                path: spec.path().to_path_buf(),
+                assignment: self
+                    .design(p)
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                message,
+            }
+        })?;
+        spec.build(&design)
     }
 
     /// Whether the study evaluates several vehicles together.
@@ -399,10 +134,10 @@ impl Study {
         Scoring {
             objectives: self.objectives.clone(),
             constraints: self.constraints.clone(),
-            policy: self.file.on_failure,
+            policy: self.file.on_failure.policies(),
             failure_penalty: self.file.failure_penalty.unwrap_or(0.0),
             constraint_penalty: self.file.constraint_penalty,
-            multi_objective: self.method == "nsga2",
+            multi_objective: self.method.is_multi_objective(),
         }
     }
 
@@ -429,9 +164,6 @@ impl Study {
                     .map(|n| n.to_string_lossy().into_owned());
             }
         }
-        let mut opt = self.settings.clone();
-        opt.insert("method".into(), toml::Value::String(self.method.clone()));
-        f.optimiser = opt;
         toml::to_string(&f).map_err(|e| e.to_string())
     }
 
@@ -440,7 +172,7 @@ impl Study {
     /// # Errors
     /// TOML serialisation.
     pub fn fingerprint(&self) -> Result<String, String> {
-        let vehicles: Vec<&str> = self.members.iter().map(|m| m.text.as_str()).collect();
+        let vehicles: Vec<String> = self.members.iter().map(|m| m.cfg.resolved_toml()).collect();
         let text = format!(
             "{MODEL_VERSION}\n{}\n{}",
             self.resolved_toml()?,
@@ -476,25 +208,28 @@ impl Problem for VehicleProblem<'_> {
         &self.study.metric_names
     }
 
-    fn key(&self, p: &Point) -> String {
-        let (sets, _) = self.study.design(p);
-        format!("{MODEL_VERSION}|{}", sets.join(";"))
+    fn key(&self, p: &Point) -> DesignKey {
+        self.study.design_space.key(p)
     }
 
-    fn evaluate(&self, p: &Point) -> Result<Vec<f64>, String> {
+    fn evaluate(&self, p: &Point, deadline: Option<Deadline>) -> Result<Vec<f64>, EvalFailure> {
         let mut out = Vec::with_capacity(self.study.metric_names.len());
         for (k, member) in self.study.members.iter().enumerate() {
-            let who = if self.study.is_joint() {
-                format!("{}: ", member.label)
-            } else {
-                String::new()
-            };
             let cfg = self
                 .study
                 .member_vehicle(k, p)
-                .map_err(|e| format!("{who}invalid design: {e}"))?;
+                .map_err(|e| EvalFailure::InvalidDesign {
+                    vehicle: member.label.clone(),
+                    message: e.to_string(),
+                })?;
+            let sim = SimSettings {
+                deadline,
+                ..cfg.sim
+            };
             for &m in &self.study.maneuvers {
-                let (metrics, _) = cfg.run(m).map_err(|e| format!("{who}{}: {e}", m.name()))?;
+                let (metrics, _) = cfg
+                    .run_with(m, &sim)
+                    .map_err(|e| EvalFailure::of_sim(&member.label, m.name(), &e))?;
                 out.extend(metrics.list().into_iter().map(|(_, v)| v));
             }
         }
@@ -710,6 +445,7 @@ fn sensitivity(study: &Study, records: &[Record]) -> Vec<Sensitivity> {
         return Vec::new();
     }
     let names: Vec<String> = study
+        .design_space
         .variables
         .iter()
         .filter(|v| v.is_continuous())
@@ -721,7 +457,8 @@ fn sensitivity(study: &Study, records: &[Record]) -> Vec<Sensitivity> {
     let mut out = Vec::new();
     for &ri in &study.responses {
         let y: Vec<f64> = records.iter().map(|r| r.metrics[ri]).collect();
-        let mut ranking: Vec<(String, f64, f64)> = if study.method == "morris" {
+        let morris = study.method.sensitivity() == Some(SensitivityMethod::Morris);
+        let mut ranking: Vec<(String, f64, f64)> = if morris {
             let pts: Vec<Point> = records.iter().map(|r| r.point.clone()).collect();
             crate::optim::doe::morris_indices(names.len(), &pts, &y)
                 .into_iter()
@@ -742,11 +479,7 @@ fn sensitivity(study: &Study, records: &[Record]) -> Vec<Sensitivity> {
         ranking.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
         out.push(Sensitivity {
             response: study.metric_names[ri].clone(),
-            method: if study.method == "morris" {
-                "morris"
-            } else {
-                "src"
-            },
+            method: if morris { "morris" } else { "src" },
             ranking,
         });
     }
@@ -884,7 +617,7 @@ pub fn run(
         Some(r) => r.clone(),
         None => {
             let t = Instant::now();
-            let result = problem.evaluate(&start);
+            let result = problem.evaluate(&start, study.file.time_limit_s.map(Deadline::after));
             let (status, outcome, violations) = study.scoring().score(&start, &result);
             Record {
                 index: usize::MAX,
@@ -901,7 +634,7 @@ pub fn run(
             }
         }
     };
-    let (pareto, best) = if study.method == "nsga2" {
+    let (pareto, best) = if study.method.is_multi_objective() {
         pareto(&records)
     } else {
         (Vec::new(), best_index(&records))

@@ -11,10 +11,13 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::catalogue::Catalogue;
+pub use super::design::{DesignSpace, DesignValue, Variable};
+use super::method::Method;
 pub use crate::config::format_f64;
-use crate::config::{data_dir, resolve_vehicle, VehicleConfig};
+use crate::config::{data_dir, VehicleConfig, VehicleSpec};
+use crate::error::LoadError;
 pub use crate::error::SpecError;
-pub use crate::eval::{Bound, Constraint, FailurePolicy, Objective};
+pub use crate::eval::{Bound, Constraint, FailurePolicy, Objective, OnFailure};
 use crate::maneuver::Maneuver;
 
 /// How a variable maps its unit-interval gene to a value.
@@ -207,7 +210,7 @@ pub struct StudyFile {
     pub time_limit_s: Option<f64>,
     /// What a failed evaluation scores.
     #[serde(default)]
-    pub on_failure: FailurePolicy,
+    pub on_failure: OnFailure,
     /// Cost of a failed evaluation under `on_failure = "penalty"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure_penalty: Option<f64>,
@@ -249,80 +252,9 @@ pub struct MemberSpec {
 pub struct Member {
     /// Label (empty for the one vehicle of a single-vehicle study).
     pub label: String,
-    /// The baseline vehicle.
+    /// The baseline vehicle (the study's `set` applied); its spec is what every design of
+    /// this vehicle starts from.
     pub cfg: VehicleConfig,
-    /// Its resolved file (plain TOML), the text each design is applied to.
-    pub text: String,
-    /// The same, parsed.
-    pub tree: toml::Table,
-}
-
-/// A compiled design variable.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Variable {
-    /// Real.
-    Real {
-        /// Label.
-        name: String,
-        /// Vehicle key.
-        key: String,
-        /// Bounds.
-        lower: f64,
-        /// Bounds.
-        upper: f64,
-        /// Log scale.
-        log: bool,
-    },
-    /// Integer.
-    Integer {
-        /// Label.
-        name: String,
-        /// Vehicle key.
-        key: String,
-        /// Bounds (inclusive).
-        lower: i64,
-        /// Bounds (inclusive).
-        upper: i64,
-    },
-    /// One of listed values.
-    Categorical {
-        /// Label.
-        name: String,
-        /// Vehicle key.
-        key: String,
-        /// The values.
-        values: Vec<toml::Value>,
-    },
-    /// A catalogue row (× gear ratio).
-    Catalogue {
-        /// Label.
-        name: String,
-        /// Level labels (`RS-540 × 11`).
-        labels: Vec<String>,
-        /// Vehicle assignments of each level.
-        sets: Vec<Vec<(String, f64)>>,
-        /// Numeric catalogue cells of each level (for `max_column` constraints).
-        columns: Vec<BTreeMap<String, f64>>,
-    },
-}
-
-impl Variable {
-    /// Label.
-    #[must_use]
-    pub fn name(&self) -> &str {
-        match self {
-            Variable::Real { name, .. }
-            | Variable::Integer { name, .. }
-            | Variable::Categorical { name, .. }
-            | Variable::Catalogue { name, .. } => name,
-        }
-    }
-
-    /// Whether it is a continuous gene (real or integer).
-    #[must_use]
-    pub fn is_continuous(&self) -> bool {
-        matches!(self, Variable::Real { .. } | Variable::Integer { .. })
-    }
 }
 
 /// A validated study, ready to run.
@@ -336,30 +268,24 @@ pub struct Study {
     pub kind: StudyKind,
     /// Baseline vehicle (study overrides applied).
     pub baseline: VehicleConfig,
-    /// The baseline's resolved TOML (what every design starts from).
-    pub baseline_text: String,
     /// Manoeuvres per design, in the Seed's order.
     pub maneuvers: Vec<Maneuver>,
     /// All metric keys the manoeuvres produce (`turn.steady_turn_radius_m`), in order.
     pub metric_names: Vec<String>,
-    /// Variables in file order.
-    pub variables: Vec<Variable>,
+    /// The variables and how points decode into designs.
+    pub design_space: DesignSpace,
     /// Objectives.
     pub objectives: Vec<Objective>,
     /// Constraints.
     pub constraints: Vec<Constraint>,
     /// DOE responses (metric indices).
     pub responses: Vec<usize>,
-    /// Method name.
-    pub method: String,
-    /// Method settings (without `method`).
-    pub settings: toml::Table,
+    /// The method and its settings.
+    pub method: Method,
     /// Catalogue files used (to copy beside the results).
     pub catalogues: Vec<PathBuf>,
     /// The vehicles (one for a single-vehicle study).
     pub members: Vec<Member>,
-    /// For each variable, the member it is scoped to (`None`: every member with its key).
-    pub scopes: Vec<Option<usize>>,
     /// Things worth a line that do not stop the study (bounds beyond a stated range, baseline
     /// values outside theirs).
     pub warnings: Vec<String>,
@@ -398,28 +324,6 @@ fn line_of(text: &str, section: Option<(&str, usize)>, key: &str) -> usize {
                 .is_some_and(|r| r.trim_start().starts_with('='))
     });
     found.map_or(start + 1, |p| start + p + 1)
-}
-
-/// Method names and the study kind they imply.
-pub const METHODS: [(&str, StudyKind); 9] = [
-    ("nelder_mead", StudyKind::Optimise),
-    ("particle_swarm", StudyKind::Optimise),
-    ("differential_evolution", StudyKind::Optimise),
-    ("nsga2", StudyKind::Optimise),
-    ("enumerate", StudyKind::Optimise),
-    ("latin_hypercube", StudyKind::Doe),
-    ("sobol", StudyKind::Doe),
-    ("grid", StudyKind::Doe),
-    ("morris", StudyKind::Doe),
-];
-
-fn toml_value_at<'t>(root: &'t toml::Table, key: &str) -> Option<&'t toml::Value> {
-    let mut parts = key.split('.');
-    let mut v = root.get(parts.next()?)?;
-    for p in parts {
-        v = v.as_table()?.get(p)?;
-    }
-    Some(v)
 }
 
 impl Study {
@@ -513,13 +417,16 @@ impl Study {
                 format!("{}: must be finite and ≥ 0", file.constraint_penalty),
             ));
         }
-        match (file.on_failure, file.failure_penalty) {
-            (FailurePolicy::Penalty, None) => {
+        match (
+            file.on_failure.policies().any(FailurePolicy::Penalty),
+            file.failure_penalty,
+        ) {
+            (true, None) => {
                 return Err(key_err(
                     None,
                     "on_failure",
                     "failure_penalty".into(),
-                    "on_failure = \"penalty\" needs failure_penalty = <cost>".into(),
+                    "a \"penalty\" policy in on_failure needs failure_penalty = <cost>".into(),
                 ))
             }
             (_, Some(p)) if !p.is_finite() => {
@@ -534,39 +441,29 @@ impl Study {
         }
 
         // Method.
-        let mut settings = file.optimiser.clone();
-        let method = match settings.remove("method") {
-            Some(toml::Value::String(m)) => m,
-            _ => {
-                return Err(key_err(
-                    Some(("optimiser", 0)),
-                    "method",
-                    "optimiser.method".into(),
-                    format!(
-                        "missing; one of {}",
-                        METHODS.iter().map(|m| m.0).collect::<Vec<_>>().join(", ")
-                    ),
-                ))
-            }
-        };
-        let Some(&(_, implied)) = METHODS.iter().find(|m| m.0 == method) else {
-            return Err(key_err(
+        let method = Method::from_table(&file.optimiser).map_err(|e| {
+            let (key, message) = match e {
+                crate::optim::OptimError::BadSetting { key, reason } => (key, reason),
+                other => ("method".to_string(), other.to_string()),
+            };
+            key_err(
                 Some(("optimiser", 0)),
-                "method",
-                "optimiser.method".into(),
-                format!(
-                    "unknown method `{method}`; one of {}",
-                    METHODS.iter().map(|m| m.0).collect::<Vec<_>>().join(", ")
-                ),
-            ));
-        };
+                &key,
+                format!("optimiser.{key}"),
+                message,
+            )
+        })?;
+        let implied = method.kind();
         let kind = file.kind.unwrap_or(implied);
         if kind != implied {
             return Err(key_err(
                 None,
                 "kind",
                 "kind".into(),
-                format!("method `{method}` is a {implied:?} method, not {kind:?}"),
+                format!(
+                    "method `{}` is a {implied:?} method, not {kind:?}",
+                    method.name()
+                ),
             ));
         }
         file.kind = Some(kind);
@@ -622,19 +519,30 @@ impl Study {
                     ),
                 ));
             }
-            let sets: Vec<String> = file.set.iter().chain(&m.set).cloned().collect();
-            let cfg = VehicleConfig::load(&resolve(&m.file), &sets)?;
-            let text = cfg.resolved_toml.clone();
-            let tree: toml::Table = toml::from_str(&text).map_err(|e| SpecError::Syntax {
-                path: resolve_vehicle(&resolve(&m.file)),
-                line: 0,
-                message: e.message().to_string(),
-            })?;
+            // The study's `set`, then the vehicle's own: parsed against the vehicle's spec, so
+            // an unknown key fails here, at its line of the study file.
+            let spec = VehicleSpec::load(&resolve(&m.file))?;
+            let mut design = Vec::new();
+            for (j, s) in file.set.iter().chain(&m.set).enumerate() {
+                let own = j >= file.set.len();
+                design.push(spec.parse_set(s).map_err(|e| {
+                    let (section, at) = if own {
+                        (Some(("vehicles", i)), format!("vehicles[{i}].set"))
+                    } else {
+                        (None, "set".to_string())
+                    };
+                    let message = match &e {
+                        LoadError::Override { message, .. } => {
+                            format!("`{}`: {message}", crate::error::shown(s))
+                        }
+                        other => other.to_string(),
+                    };
+                    key_err(section, "set", at, message)
+                })?);
+            }
             members.push(Member {
                 label: m.label.clone(),
-                cfg,
-                text,
-                tree,
+                cfg: spec.build(&design)?,
             });
         }
         let mut warnings: Vec<String> = members
@@ -642,7 +550,6 @@ impl Study {
             .flat_map(|m| m.cfg.warnings.iter().cloned())
             .collect();
         let baseline = members[0].cfg.clone();
-        let baseline_text = members[0].text.clone();
         let vpath = baseline.path.clone();
         // A calibration fits targets: its variables may search only inside their ranges.
         let calibration =
@@ -678,7 +585,11 @@ impl Study {
             let has_value = |key: &str| {
                 (0..members.len()).any(|k| {
                     applies(k)
-                        && toml_value_at(&members[k].tree, key).is_some_and(|x| !x.is_table())
+                        && members[k]
+                            .cfg
+                            .spec
+                            .value(key)
+                            .is_some_and(|x| !x.is_table())
                 })
             };
             // The range a real variable must respect: the key's stated range in every vehicle
@@ -694,7 +605,7 @@ impl Study {
                     ));
                 }
                 let holders: Vec<usize> = (0..members.len())
-                    .filter(|&k| applies(k) && toml_value_at(&members[k].tree, &v.key).is_some())
+                    .filter(|&k| applies(k) && members[k].cfg.spec.value(&v.key).is_some())
                     .collect();
                 let Some(&first) = holders.first() else {
                     return Err(key_err(
@@ -708,7 +619,7 @@ impl Study {
                         ),
                     ));
                 };
-                let current = toml_value_at(&members[first].tree, &v.key);
+                let current = members[first].cfg.spec.value(&v.key);
                 if current.is_some_and(toml::Value::is_table) {
                     return Err(key_err(
                         sec,
@@ -1304,23 +1215,30 @@ impl Study {
         if file.out.is_none() {
             file.out = Some(format!("reports/{}", file.name));
         }
+        let specs: Vec<&VehicleSpec> = members.iter().map(|m| &m.cfg.spec).collect();
+        let design_space =
+            DesignSpace::new(variables, scopes, &specs).map_err(|(i, message)| {
+                key_err(
+                    Some(("variables", i)),
+                    "values",
+                    format!("variables[{i}].values"),
+                    message,
+                )
+            })?;
         let study = Self {
             file,
             path: path.to_path_buf(),
             kind,
             baseline,
-            baseline_text,
             maneuvers,
             metric_names,
-            variables,
+            design_space,
             objectives,
             constraints,
             responses,
             method,
-            settings,
             catalogues,
             members,
-            scopes,
             warnings,
         };
         // Build the optimiser once so that bad settings fail here, before anything is written.
@@ -1355,101 +1273,19 @@ impl Study {
         Ok(study)
     }
 
-    /// The space the optimiser sees: continuous genes (real, integer) then categorical ones,
-    /// each in file order.
+    /// The space the optimiser sees (see [`DesignSpace::space`]).
     #[must_use]
     pub fn space(&self) -> crate::optim::Space {
-        use crate::optim::Continuous;
-        let mut s = crate::optim::Space::default();
-        for v in &self.variables {
-            match v {
-                Variable::Real { .. } => s.continuous.push(Continuous::Real),
-                Variable::Integer { lower, upper, .. } => {
-                    s.continuous
-                        .push(Continuous::Integer((upper - lower + 1) as usize));
-                }
-                Variable::Categorical { values, .. } => s.categorical.push(values.len()),
-                Variable::Catalogue { labels, .. } => s.categorical.push(labels.len()),
-            }
-        }
-        s
+        self.design_space.space()
     }
 
-    /// The baseline design as a point (the starting point of local methods).
+    /// The baseline design as a point (the starting point of local methods): each variable
+    /// at its `initial`, else at the baseline vehicle's value.
     #[must_use]
     pub fn initial_point(&self) -> crate::optim::Point {
-        let mut p = crate::optim::Point::default();
-        let specs = &self.file.variables;
-        for (i, (v, spec)) in self.variables.iter().zip(specs).enumerate() {
-            // The baseline's value, from the first vehicle the variable applies to that has it.
-            let value_of = |key: &str| {
-                self.members
-                    .iter()
-                    .enumerate()
-                    .filter(|(k, _)| self.scopes[i].is_none_or(|s| s == *k))
-                    .find_map(|(_, m)| toml_value_at(&m.tree, key).cloned())
-            };
-            let current = match v {
-                Variable::Real { key, .. }
-                | Variable::Integer { key, .. }
-                | Variable::Categorical { key, .. } => value_of(key),
-                Variable::Catalogue { .. } => None,
-            };
-            let num = spec.initial.or_else(|| {
-                current
-                    .as_ref()
-                    .and_then(|c| c.as_float().or_else(|| c.as_integer().map(|i| i as f64)))
-            });
-            match v {
-                Variable::Real {
-                    lower, upper, log, ..
-                } => {
-                    let x = num.filter(|x| (*lower..=*upper).contains(x));
-                    p.unit.push(x.map_or(0.5, |x| {
-                        if *log {
-                            (x / lower).ln() / (upper / lower).ln()
-                        } else {
-                            (x - lower) / (upper - lower)
-                        }
-                    }));
-                }
-                Variable::Integer { lower, upper, .. } => {
-                    let n = (upper - lower + 1) as f64;
-                    let x = num.filter(|x| (*lower as f64..=*upper as f64).contains(x));
-                    p.unit
-                        .push(x.map_or(0.5, |x| (x - *lower as f64 + 0.5) / n));
-                }
-                Variable::Categorical { values, .. } => {
-                    p.level.push(
-                        current
-                            .and_then(|c| values.iter().position(|v| *v == c))
-                            .unwrap_or(0),
-                    );
-                }
-                Variable::Catalogue { sets, .. } => {
-                    // The level nearest the baseline vehicle (largest relative difference over
-                    // the keys it sets), so that "baseline" means the vehicle as shipped.
-                    let gap = |s: &Vec<(String, f64)>| {
-                        s.iter()
-                            .map(|(k, x)| {
-                                value_of(k)
-                                    .and_then(|c| {
-                                        c.as_float().or_else(|| c.as_integer().map(|i| i as f64))
-                                    })
-                                    .map_or(f64::INFINITY, |c| {
-                                        ((x - c) / c.abs().max(1e-300)).abs()
-                                    })
-                            })
-                            .fold(0.0, f64::max)
-                    };
-                    let best = (0..sets.len())
-                        .min_by(|&a, &b| gap(&sets[a]).total_cmp(&gap(&sets[b])))
-                        .unwrap_or(0);
-                    p.level.push(best);
-                }
-            }
-        }
-        p
+        let initial: Vec<Option<f64>> = self.file.variables.iter().map(|v| v.initial).collect();
+        let specs: Vec<&VehicleSpec> = self.members.iter().map(|m| &m.cfg.spec).collect();
+        self.design_space.initial(&initial, &specs)
     }
 }
 
