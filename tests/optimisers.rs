@@ -14,7 +14,8 @@ use robosalmon::optim::argmin_adapter::{
 use robosalmon::optim::de::{DeSettings, DifferentialEvolution};
 use robosalmon::optim::doe::{morris_indices, Grid, LatinHypercube, Morris, Sobol};
 use robosalmon::optim::enumerate::Enumerate;
-use robosalmon::optim::nsga2::{hypervolume_2d, Nsga2, Nsga2Settings};
+use robosalmon::optim::nsga2::{Nsga2, Nsga2Settings};
+use robosalmon::optim::pareto::hypervolume_2d;
 use robosalmon::optim::{Continuous, OptimError, Optimiser, Point, Space};
 use robosalmon::study::{best_index, drive, NoProgress};
 

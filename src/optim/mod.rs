@@ -1,7 +1,8 @@
 //! Optimisers and samplers in ask/tell form ([`types::Optimiser`]).
 //!
 //! argmin's Nelder-Mead and particle swarm run behind an ask/tell adapter ([`argmin_adapter`]);
-//! differential evolution, NSGA-II and the design-of-experiments samplers are our own.
+//! differential evolution, NSGA-II (with the Pareto utilities of [`pareto`]) and the
+//! design-of-experiments samplers are our own.
 
 pub mod types;
 
@@ -12,3 +13,4 @@ pub mod de;
 pub mod doe;
 pub mod enumerate;
 pub mod nsga2;
+pub mod pareto;

@@ -660,7 +660,7 @@ pub fn pareto(records: &[Record]) -> (Vec<usize>, Option<usize>) {
         .collect();
     let objs: Vec<Vec<f64>> = rows.iter().map(|r| r.outcome.objectives.clone()).collect();
     let viol: Vec<f64> = rows.iter().map(|r| r.outcome.violation).collect();
-    let front: Vec<usize> = crate::optim::nsga2::pareto_front(&objs, &viol)
+    let front: Vec<usize> = crate::optim::pareto::pareto_front(&objs, &viol)
         .into_iter()
         .map(|i| rows[i].index)
         .collect();
