@@ -25,7 +25,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use super::doe::{fit_point, initial_population};
+use super::generation::{Ask, Generations};
 use super::types::{rng_from, OptimError, Optimiser, Outcome, Point, Space, StudyRng};
 
 const STREAM_DE: u64 = 0x4445_0001;
@@ -87,15 +87,10 @@ pub struct DifferentialEvolution {
     cr: f64,
     strategy: DeStrategy,
     categorical_mutation: f64,
-    budget: usize,
-    asked: usize,
+    generations: Generations,
     rng: StudyRng,
-    initial: Vec<Point>,
-    started: bool,
     population: Vec<Point>,
     outcomes: Vec<Outcome>,
-    pending: Option<Vec<Point>>,
-    generation: usize,
 }
 
 /// The outcome with NaN replaced by +∞, negative violation by 0 and missing objectives by
@@ -174,15 +169,10 @@ impl DifferentialEvolution {
             cr,
             strategy: settings.strategy,
             categorical_mutation,
-            budget,
-            asked: 0,
+            generations: Generations::new(np, budget),
             rng: rng_from(seed, STREAM_DE),
-            initial: Vec::new(),
-            started: false,
             population: Vec::new(),
             outcomes: Vec::new(),
-            pending: None,
-            generation: 0,
         })
     }
 
@@ -192,9 +182,7 @@ impl DifferentialEvolution {
     /// the first `ask` only.
     #[must_use]
     pub fn with_initial(mut self, point: Point) -> Self {
-        if !self.started && self.initial.len() < self.np {
-            self.initial.push(fit_point(&self.space, &point));
-        }
+        self.generations.add_initial(&self.space, &point);
         self
     }
 
@@ -207,13 +195,13 @@ impl DifferentialEvolution {
     /// Number of points asked so far (at most the budget).
     #[must_use]
     pub fn asked(&self) -> usize {
-        self.asked
+        self.generations.asked()
     }
 
     /// Number of batches told (the initial population counts as generation 1).
     #[must_use]
     pub fn generation(&self) -> usize {
-        self.generation
+        self.generations.told()
     }
 
     /// The current population and its (sanitised) outcomes; empty before the initial
@@ -335,41 +323,21 @@ impl Optimiser for DifferentialEvolution {
     /// the last batch is truncated to the budget, and an empty batch means finished. Asking
     /// again before telling returns the pending batch unchanged.
     fn ask(&mut self) -> Result<Vec<Point>, OptimError> {
-        if let Some(p) = &self.pending {
-            return Ok(p.clone());
-        }
-        let remaining = self.budget - self.asked;
-        if remaining == 0 {
+        let count = match self.generations.ask(&self.space, &mut self.rng) {
+            Ask::Ready(batch) => return Ok(batch),
+            Ask::Offspring(count) => count,
+        };
+        // A population cut short by the budget cannot evolve (and the budget is spent).
+        if self.population.len() < self.np {
             return Ok(Vec::new());
         }
-        let batch = if self.started {
-            // A population cut short by the budget cannot evolve (and the budget is spent).
-            if self.population.len() < self.np {
-                return Ok(Vec::new());
-            }
-            let best = self.best_index().unwrap_or(0);
-            let count = self.np.min(remaining);
-            (0..count).map(|i| self.trial(i, best)).collect()
-        } else {
-            self.started = true;
-            let mut pts = initial_population(&self.space, self.np, &self.initial, &mut self.rng);
-            pts.truncate(remaining);
-            pts
-        };
-        self.asked += batch.len();
-        self.pending = Some(batch.clone());
-        Ok(batch)
+        let best = self.best_index().unwrap_or(0);
+        let batch = (0..count).map(|i| self.trial(i, best)).collect();
+        Ok(self.generations.hand_out(batch))
     }
 
     fn tell(&mut self, outcomes: &[Outcome]) -> Result<(), OptimError> {
-        let asked = self.pending.as_ref().map_or(0, Vec::len);
-        if asked != outcomes.len() {
-            return Err(OptimError::Mismatch {
-                asked,
-                told: outcomes.len(),
-            });
-        }
-        let Some(batch) = self.pending.take() else {
+        let Some(batch) = self.generations.tell(outcomes.len())? else {
             return Ok(());
         };
         let outcomes = outcomes.iter().map(sanitise);
@@ -384,7 +352,6 @@ impl Optimiser for DifferentialEvolution {
                 }
             }
         }
-        self.generation += 1;
         Ok(())
     }
 }

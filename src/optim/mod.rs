@@ -2,7 +2,8 @@
 //!
 //! argmin's Nelder-Mead and particle swarm run behind an ask/tell adapter ([`argmin_adapter`]);
 //! differential evolution, NSGA-II (with the Pareto utilities of [`pareto`]) and the
-//! design-of-experiments samplers are our own.
+//! design-of-experiments samplers are our own. The ask/tell bookkeeping they share is in
+//! `generation`.
 
 pub mod types;
 
@@ -12,5 +13,6 @@ pub mod argmin_adapter;
 pub mod de;
 pub mod doe;
 pub mod enumerate;
+mod generation;
 pub mod nsga2;
 pub mod pareto;

@@ -23,7 +23,7 @@ use std::cmp::Ordering;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use super::doe::{fit_point, initial_population};
+use super::generation::{Ask, Generations};
 use super::pareto::{
     clean_violation, crowding_distance, nan_worst, non_dominated_ranks, pareto_front,
 };
@@ -85,17 +85,12 @@ pub struct Nsga2 {
     mutation_probability: f64,
     mutation_eta: f64,
     categorical_mutation: f64,
-    budget: usize,
-    asked: usize,
+    generations: Generations,
     rng: StudyRng,
-    initial: Vec<Point>,
-    started: bool,
     population: Vec<Point>,
     outcomes: Vec<Outcome>,
     rank: Vec<usize>,
     crowding: Vec<f64>,
-    pending: Option<Vec<Point>>,
-    generation: usize,
 }
 
 /// Objective vectors and violations of `outcomes`, for the free functions.
@@ -182,17 +177,12 @@ impl Nsga2 {
             )?,
             space,
             size: s.population,
-            budget,
-            asked: 0,
+            generations: Generations::new(s.population, budget),
             rng: rng_from(seed, STREAM_NSGA2),
-            initial: Vec::new(),
-            started: false,
             population: Vec::new(),
             outcomes: Vec::new(),
             rank: Vec::new(),
             crowding: Vec::new(),
-            pending: None,
-            generation: 0,
         })
     }
 
@@ -202,22 +192,20 @@ impl Nsga2 {
     /// the first `ask` only.
     #[must_use]
     pub fn with_initial(mut self, point: Point) -> Self {
-        if !self.started && self.initial.len() < self.size {
-            self.initial.push(fit_point(&self.space, &point));
-        }
+        self.generations.add_initial(&self.space, &point);
         self
     }
 
     /// Number of points asked so far (at most the budget).
     #[must_use]
     pub fn asked(&self) -> usize {
-        self.asked
+        self.generations.asked()
     }
 
     /// Number of batches told (the initial population counts as generation 1).
     #[must_use]
     pub fn generation(&self) -> usize {
-        self.generation
+        self.generations.told()
     }
 
     /// The current (surviving) population and its sanitised outcomes.
@@ -376,48 +364,27 @@ impl Optimiser for Nsga2 {
     /// to the budget, and an empty batch means finished. Asking again before telling returns
     /// the pending batch unchanged.
     fn ask(&mut self) -> Result<Vec<Point>, OptimError> {
-        if let Some(p) = &self.pending {
-            return Ok(p.clone());
-        }
-        let remaining = self.budget - self.asked;
-        if remaining == 0 {
+        let count = match self.generations.ask(&self.space, &mut self.rng) {
+            Ask::Ready(batch) => return Ok(batch),
+            Ask::Offspring(count) => count,
+        };
+        if self.population.len() < 2 {
             return Ok(Vec::new());
         }
-        let batch = if self.started {
-            if self.population.len() < 2 {
-                return Ok(Vec::new());
-            }
-            let count = self.size.min(remaining);
-            let mut children = Vec::with_capacity(count + 1);
-            while children.len() < count {
-                let (a, b) = self.offspring_pair();
-                children.push(a);
-                children.push(b);
-            }
-            children.truncate(count);
-            children
-        } else {
-            self.started = true;
-            let mut pts = initial_population(&self.space, self.size, &self.initial, &mut self.rng);
-            pts.truncate(remaining);
-            pts
-        };
-        self.asked += batch.len();
-        self.pending = Some(batch.clone());
-        Ok(batch)
+        let mut children = Vec::with_capacity(count + 1);
+        while children.len() < count {
+            let (a, b) = self.offspring_pair();
+            children.push(a);
+            children.push(b);
+        }
+        children.truncate(count);
+        Ok(self.generations.hand_out(children))
     }
 
     /// Elitist survival: parents and offspring together, the best N by non-domination rank
     /// and, within the last front admitted, by crowding distance (ties by order).
     fn tell(&mut self, outcomes: &[Outcome]) -> Result<(), OptimError> {
-        let asked = self.pending.as_ref().map_or(0, Vec::len);
-        if asked != outcomes.len() {
-            return Err(OptimError::Mismatch {
-                asked,
-                told: outcomes.len(),
-            });
-        }
-        let Some(batch) = self.pending.take() else {
+        let Some(batch) = self.generations.tell(outcomes.len())? else {
             return Ok(());
         };
         let mut points = std::mem::take(&mut self.population);
@@ -457,7 +424,6 @@ impl Optimiser for Nsga2 {
             }
         }
         self.assess();
-        self.generation += 1;
         Ok(())
     }
 }
