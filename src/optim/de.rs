@@ -21,6 +21,9 @@
 //! One `ask` is one generation (synchronous DE). The method stops when its budget is spent.
 //! NaN objectives or violations count as +∞ (worst); an outcome without objectives counts as
 //! objective +∞.
+//!
+//! The file runs past 600 lines because more than half of it is unit tests (convergence on
+//! analytic functions, constraints, failed evaluations, settings), kept next to the method.
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};

@@ -17,6 +17,10 @@
 //! One `ask` is one generation of offspring. The method stops when its budget is spent.
 //! NaN objectives or violations count as +∞ (worst); negative violations as 0 (feasible); an
 //! objective missing from a shorter vector counts as +∞.
+//!
+//! The file runs past 600 lines because nearly half of it is unit tests (published test
+//! problems ZDT1, BNH and TNK, failed evaluations, operator distributions, settings), kept
+//! next to the method.
 
 use std::cmp::Ordering;
 
