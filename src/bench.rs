@@ -103,14 +103,22 @@ goal = "minimise"
 method = "latin_hypercube"
 "#;
 
-/// Evaluator throughput of a turning-circle study at 1 and 2 threads.
+/// Evaluator throughput of a turning-circle study at 1 and 2 threads, and the evaluator's
+/// overhead beyond the bare simulation, measured side by side on the same designs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Throughput {
     /// Evaluations per run.
     pub evaluations: usize,
-    /// Bare simulation time of one evaluation's manoeuvre, mean over the same designs (s).
+    /// Bare simulation time of one design's manoeuvre (the vehicle already built), mean over
+    /// the designs (s).
     pub bare_s: f64,
-    /// (threads, wall time, evaluations per second).
+    /// Time of one design through the evaluator (building the vehicle from the spec and the
+    /// design, the simulation, scoring, the cache and the journal), mean over the same
+    /// designs, timed alternately with the bare runs (s).
+    pub evaluated_s: f64,
+    /// Time to build one design's vehicle from the spec and the design, mean (s).
+    pub build_s: f64,
+    /// (threads, wall time, evaluations per second) of whole study runs.
     pub runs: Vec<(usize, f64, f64)>,
 }
 
@@ -124,14 +132,11 @@ impl Throughput {
         }
     }
 
-    /// Evaluator overhead beyond the simulation at 1 thread: (wall per evaluation − bare
-    /// simulation) / bare simulation. It includes building each design's vehicle from its
-    /// overrides, the journal and the cache.
+    /// Evaluator overhead beyond the simulation: (through the evaluator − bare) / bare, on
+    /// the same designs, one thread.
     #[must_use]
     pub fn overhead(&self) -> f64 {
-        self.runs.first().map_or(f64::NAN, |&(_, wall, _)| {
-            (wall / self.evaluations as f64 - self.bare_s) / self.bare_s
-        })
+        (self.evaluated_s - self.bare_s) / self.bare_s
     }
 }
 
@@ -146,17 +151,48 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
     let text = THROUGHPUT_STUDY.replace("budget = 0", &format!("budget = {evaluations}"));
     let study = Study::from_text(&path, &text, None).map_err(|e| e.to_string())?;
-    // Bare simulation time: the same manoeuvre, same designs, no evaluator.
+    // Side by side on the same designs, in batches of ten as a study's generation asks them,
+    // alternating which goes first: the bare simulations of vehicles already built, and the
+    // whole evaluator path for the same batch (one journal sync per batch, as in a study).
     let mut opt = crate::study::build_optimiser(&study).map_err(|e| e.to_string())?;
     let pts = opt.ask().map_err(|e| e.to_string())?;
-    let mut bare_total = 0.0;
-    for p in &pts {
-        let cfg = study.vehicle(p).map_err(|e| e.to_string())?;
+    let problem = crate::study::VehicleProblem::new(&study);
+    let journal = crate::eval::Journal::create(&dir.join("overhead.jsonl"), "bench")?;
+    let mut ev = crate::eval::Evaluator::new(&problem, study.scoring(), 1)
+        .map_err(|e| e.to_string())?
+        .with_journal(journal, Vec::new());
+    let (mut bare_total, mut evaluated_total, mut build_total) = (0.0, 0.0, 0.0);
+    for (i, batch) in pts.chunks(10).enumerate() {
         let t = Instant::now();
-        let _ = cfg.run(Maneuver::Turn);
-        bare_total += t.elapsed().as_secs_f64();
+        let cfgs = batch
+            .iter()
+            .map(|p| study.vehicle(p))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| e.to_string())?;
+        build_total += t.elapsed().as_secs_f64();
+        let mut bare = || {
+            let t = Instant::now();
+            for cfg in &cfgs {
+                let _ = cfg.run(Maneuver::Turn);
+            }
+            bare_total += t.elapsed().as_secs_f64();
+        };
+        let mut evaluated = || {
+            let t = Instant::now();
+            let r = ev.evaluate(batch.to_vec(), &|_| {});
+            evaluated_total += t.elapsed().as_secs_f64();
+            r.map(|_| ()).map_err(|e| e.to_string())
+        };
+        if i % 2 == 0 {
+            bare();
+            evaluated()?;
+        } else {
+            evaluated()?;
+            bare();
+        }
     }
-    let bare_s = bare_total / pts.len().max(1) as f64;
+    let n = pts.len().max(1) as f64;
+    let (bare_s, evaluated_s, build_s) = (bare_total / n, evaluated_total / n, build_total / n);
     let mut runs = Vec::new();
     for threads in [1, 2] {
         let opts = RunOptions {
@@ -179,6 +215,8 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
     Ok(Throughput {
         evaluations,
         bare_s,
+        evaluated_s,
+        build_s,
         runs,
     })
 }
