@@ -372,7 +372,7 @@ fn compare(
     out: Option<PathBuf>,
     strict: bool,
 ) -> anyhow::Result<()> {
-    use robosalmon::report::compare::{self, Entry, Setup};
+    use robosalmon::study::comparison::{self as compare, Entry, Setup};
     if vehicles.len() < 2 {
         anyhow::bail!(
             "compare needs two or more vehicles, got {}: `robosalmon compare A.toml B.toml …` (use `simulate` for one)",
@@ -425,7 +425,9 @@ fn comparison(
     }
     let mut output = claim(dir, "compare", &inputs)?;
     let staging = output.staging()?;
-    let doc = robosalmon::report::compare::run(&staging, setup, entries)?;
+    let mut sim = robosalmon::study::comparison::simulate(setup, entries)?;
+    robosalmon::study::comparison::write_tables(&staging, &mut sim)?;
+    let doc = robosalmon::report::compare::build(&staging)?;
     let (stored, _) = robosalmon::report::compare::load(&staging)?;
     output.commit()?;
     let mut s = format!(
@@ -682,7 +684,7 @@ fn run_study(path: &std::path::Path, out: Option<PathBuf>, args: &RunArgs) -> an
                 return Ok(());
             }
             let (setup, entries, default_out) =
-                robosalmon::report::compare::load_file(path, &text)?;
+                robosalmon::study::comparison::load_file(path, &text)?;
             for e in &entries {
                 out_of_range(args.strict, &e.cfg.warnings)?;
             }

@@ -7,13 +7,14 @@ use std::path::Path;
 use polars::prelude::*;
 use serde_json::json;
 
-use super::compare::{self, Entry, Setup};
+use super::compare;
 use super::doc::{change, num, Block, Doc};
 use super::plots::{render, render_panels, render_parallel, Figure, Parallel, Series};
 use super::table::{write_csv, write_parquet};
 use super::{werr, ReportError};
 use crate::eval::{Record, Status};
 use crate::maneuver::Maneuver;
+use crate::study::comparison::{run_tables, Entry, Setup};
 use crate::study::{write_atomic, DesignValue, Study, StudyError, StudyResult};
 
 fn err(path: &Path, e: impl std::fmt::Display) -> StudyError {
@@ -387,7 +388,7 @@ pub fn write_study(dir: &Path, study: &Study, res: &StudyResult) -> Result<(), S
             maneuvers: Maneuver::ALL.to_vec(),
             seed_reference: false,
         };
-        compare::run_tables(&dir.join("comparison"), &setup, &entries).map_err(|e| err(dir, e))?;
+        run_tables(&dir.join("comparison"), &setup, &entries).map_err(|e| err(dir, e))?;
     }
     build(dir).map_err(|e| err(dir, e))?;
     Ok(())

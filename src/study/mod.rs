@@ -9,6 +9,7 @@
 //! journal to the exact point where it stopped.
 
 pub mod catalogue;
+pub mod comparison;
 pub mod spec;
 
 use std::path::{Path, PathBuf};

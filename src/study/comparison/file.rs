@@ -1,0 +1,186 @@
+//! The comparison file (`kind = "comparison"`, e.g. `studies/seed_comparison.toml`): its
+//! format, its loading into a [`Setup`] and [`Entry`]s, and the labels of its vehicles.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::{CompareError, Entry, Setup};
+use crate::config::VehicleConfig;
+use crate::maneuver::Maneuver;
+
+/// A `kind = "comparison"` file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComparisonFile {
+    /// Always `comparison`.
+    pub kind: String,
+    /// The comparison's name: the report's title and the default output folder
+    /// `reports/<name>`.
+    pub name: String,
+    /// One sentence on its purpose.
+    #[serde(default)]
+    pub description: String,
+    /// Output folder (default `reports/<name>`).
+    #[serde(default)]
+    pub out: Option<String>,
+    /// Whether the report shows the Seed's numbers and findings.
+    #[serde(default)]
+    pub seed_reference: bool,
+    /// Manoeuvres (default: all four).
+    #[serde(default)]
+    pub maneuvers: Option<Vec<Maneuver>>,
+    /// Overrides `key.path=value` of every vehicle that has the key (a hull key: every
+    /// vehicle, since they share the hull), applied before each vehicle's own `set`.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// The vehicles, in the order of the report.
+    pub vehicles: Vec<ComparisonVehicle>,
+}
+
+/// One vehicle of a comparison file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComparisonVehicle {
+    /// The label in tables and legends (default: the file's stem).
+    #[serde(default)]
+    pub label: Option<String>,
+    /// `tendon`, `propeller` or a vehicle file relative to the comparison file.
+    pub file: String,
+    /// Overrides `key.path=value` of this vehicle only.
+    #[serde(default)]
+    pub set: Vec<String>,
+}
+
+/// Unique labels: a repeated label gets ` (2)`, ` (3)`, ….
+#[must_use]
+pub fn unique_labels(labels: Vec<String>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for l in labels {
+        let mut cand = l.clone();
+        let mut k = 2;
+        while out.contains(&cand) {
+            cand = format!("{l} ({k})");
+            k += 1;
+        }
+        out.push(cand);
+    }
+    out
+}
+
+/// The label a vehicle argument gets by default: its file stem (the argument itself when it
+/// has none).
+#[must_use]
+pub fn default_label(arg: &str) -> String {
+    Path::new(arg)
+        .file_stem()
+        .map_or_else(|| arg.to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// 1-based line of the first line starting with `key` (0 when none).
+fn line_of_text(text: &str, key: &str) -> usize {
+    text.lines()
+        .position(|l| l.trim_start().starts_with(key))
+        .map_or(0, |i| i + 1)
+}
+
+/// Loads a comparison file (`text` is its content): its setup, its vehicles and its output
+/// folder.
+///
+/// # Errors
+/// A [`CompareError`] naming the file and line, or the vehicle that does not load.
+pub fn load_file(path: &Path, text: &str) -> Result<(Setup, Vec<Entry>, PathBuf), CompareError> {
+    let spec_err = |line: usize, message: String| CompareError::Spec {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let f: ComparisonFile = toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map_or(0, |s| text[..s.start].matches('\n').count() + 1);
+        spec_err(line, e.message().trim().to_string())
+    })?;
+    if f.vehicles.len() < 2 {
+        return Err(spec_err(
+            0,
+            format!(
+                "`vehicles`: a comparison needs two or more vehicles, the file has {}",
+                f.vehicles.len()
+            ),
+        ));
+    }
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut entries = Vec::new();
+    let labels = unique_labels(
+        f.vehicles
+            .iter()
+            .map(|v| v.label.clone().unwrap_or_else(|| default_label(&v.file)))
+            .collect(),
+    );
+    let mut bases = Vec::new();
+    for v in &f.vehicles {
+        let arg = match v.file.as_str() {
+            "tendon" | "propeller" => v.file.clone(),
+            p if Path::new(p).is_absolute() => p.to_string(),
+            p => dir.join(p).to_string_lossy().into_owned(),
+        };
+        let tree: toml::Table = toml::from_str(&VehicleConfig::load(&arg, &[])?.resolved_toml)
+            .map_err(|e| spec_err(0, e.to_string()))?;
+        bases.push((arg, tree));
+    }
+    // A comparison-wide override applies to every vehicle that has its key.
+    let has = |tree: &toml::Table, set: &str| {
+        set.split_once('=')
+            .is_some_and(|(k, _)| crate::provenance::value_at(tree, k.trim()).is_some())
+    };
+    if let Some(bad) = f.set.iter().find(|s| !bases.iter().any(|(_, t)| has(t, s))) {
+        return Err(spec_err(
+            line_of_text(text, "set"),
+            format!("set `{bad}`: no vehicle of this comparison has that key"),
+        ));
+    }
+    for ((v, label), (arg, tree)) in f.vehicles.iter().zip(labels).zip(&bases) {
+        let sets: Vec<String> = f
+            .set
+            .iter()
+            .filter(|s| has(tree, s))
+            .chain(&v.set)
+            .cloned()
+            .collect();
+        let cfg = VehicleConfig::load(arg, &sets)?;
+        entries.push(Entry::new(label, cfg));
+    }
+    let maneuvers = f.maneuvers.unwrap_or_else(|| Maneuver::ALL.to_vec());
+    if maneuvers.is_empty() {
+        return Err(spec_err(
+            0,
+            "`maneuvers`: at least one manoeuvre is needed".into(),
+        ));
+    }
+    let out = PathBuf::from(f.out.unwrap_or_else(|| format!("reports/{}", f.name)));
+    Ok((
+        Setup {
+            name: f.name,
+            description: f.description,
+            maneuvers,
+            seed_reference: f.seed_reference,
+        },
+        entries,
+        out,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_are_made_unique_and_default_to_the_stem() {
+        assert_eq!(
+            unique_labels(vec!["a".into(), "a".into(), "b".into(), "a".into()]),
+            vec!["a", "a (2)", "b", "a (3)"]
+        );
+        assert_eq!(default_label("x/y/best.toml"), "best");
+    }
+}

@@ -1,0 +1,107 @@
+//! The stored form of a comparison: `comparison.json` (every vehicle, its parameters with
+//! provenance and its metrics per manoeuvre) and the columns of `traces.parquet`. The runner
+//! ([`super::write_tables`]) writes these types and the report (`report::compare`) reads them
+//! back, so the two share one definition of the file.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::VehicleKind;
+use crate::maneuver::Maneuver;
+
+/// One stored run (vehicle × manoeuvre).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StoredRun {
+    /// The manoeuvre that was run.
+    pub maneuver: Maneuver,
+    /// Why the run failed (`None`: it ran).
+    pub error: Option<String>,
+    /// Wall-clock time of the simulation (s).
+    pub wall_time_s: f64,
+    /// Metrics by name (null when not defined).
+    pub metrics: BTreeMap<String, Option<f64>>,
+}
+
+/// One parameter of a vehicle, with its provenance.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StoredParameter {
+    /// Key path (`hull.mass_kg`).
+    pub key: String,
+    /// Value as written in TOML.
+    pub value: String,
+    /// The source or justification the file gives, the comment of the vehicle file, or how
+    /// the value came about.
+    pub provenance: String,
+    /// Provenance tag `S`, `D` or `E`, when the file gives one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tag: Option<String>,
+    /// Stated physical range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<(f64, f64)>,
+}
+
+/// One stored vehicle.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StoredVehicle {
+    /// The label in tables and legends (unique within the comparison).
+    pub label: String,
+    /// The vehicle's own name.
+    pub name: String,
+    /// `tendon` or `propeller`.
+    pub kind: VehicleKind,
+    /// The vehicle file as given.
+    pub file: String,
+    /// Resolved vehicle file in the folder.
+    pub resolved: String,
+    /// The hull file it includes (`None`: an inline hull).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hull_file: Option<String>,
+    /// Fast (actuator) step (s).
+    pub dt_fast_s: f64,
+    /// Vehicle step (s).
+    pub dt_vehicle_s: f64,
+    /// Parameters with provenance.
+    pub parameters: Vec<StoredParameter>,
+    /// Runs, in the order of the manoeuvres.
+    pub runs: Vec<StoredRun>,
+}
+
+/// `comparison.json`: everything about a comparison but its time series.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Stored {
+    /// Always `comparison`.
+    pub kind: String,
+    /// The comparison's name (the report's title).
+    pub name: String,
+    /// One sentence on its purpose (may be empty).
+    pub description: String,
+    /// Model version that made it.
+    pub model_version: String,
+    /// Whether the report shows the Seed's numbers and findings.
+    pub seed_reference: bool,
+    /// The manoeuvres, in order.
+    pub maneuvers: Vec<Maneuver>,
+    /// Wall-clock time of all simulations (s).
+    pub wall_time_s: f64,
+    /// Sum of the simulations' own times (s).
+    pub simulation_time_s: f64,
+    /// Threads the simulations ran on.
+    pub threads: usize,
+    /// Vehicles, in order.
+    pub vehicles: Vec<StoredVehicle>,
+}
+
+/// The time-series columns of `traces.parquet` after `vehicle` (its index) and `maneuver`
+/// (its name): SI units, angles in degrees.
+pub const TRACE_COLUMNS: [&str; 9] = [
+    "t_s",
+    "servo_cmd_deg",
+    "servo_deg",
+    "fin_tip_y_m",
+    "fin_angle_deg",
+    "u_m_s",
+    "x_m",
+    "y_m",
+    "psi_deg",
+];
