@@ -11,6 +11,7 @@
 pub mod catalogue;
 pub mod comparison;
 pub mod spec;
+pub mod summary;
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
