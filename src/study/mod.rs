@@ -10,7 +10,9 @@
 
 pub mod catalogue;
 pub mod comparison;
+pub mod job;
 pub mod spec;
+pub mod suite;
 pub mod summary;
 
 use std::path::{Path, PathBuf};

@@ -1,0 +1,134 @@
+//! `robosalmon compare A.toml B.toml …`, and the comparison runs it shares with `robosalmon
+//! run` on a comparison file: simulate, write the tables and the report, print the metrics.
+
+use std::path::{Path, PathBuf};
+
+use robosalmon::config::VehicleConfig;
+use robosalmon::maneuver::Maneuver;
+use robosalmon::outdir::vehicle_inputs;
+use robosalmon::study::comparison::{self, default_label, unique_labels, Entry, Setup};
+
+use super::{claim, out_of_range};
+
+/// What `robosalmon compare` was given besides the vehicles.
+pub struct CompareArgs {
+    /// One label per vehicle (empty: the file stems).
+    pub labels: Vec<String>,
+    /// The manoeuvres (empty: all four).
+    pub maneuvers: Vec<Maneuver>,
+    /// Whether the report shows the Seed's numbers and findings.
+    pub seed_reference: bool,
+    /// The output folder (default `reports/compare-<stems>/`).
+    pub out: Option<PathBuf>,
+    /// Whether a value outside its stated range is an error.
+    pub strict: bool,
+}
+
+/// `robosalmon compare`: two or more vehicles through the manoeuvres.
+pub fn compare(vehicles: &[String], args: CompareArgs) -> anyhow::Result<()> {
+    let CompareArgs {
+        labels,
+        maneuvers,
+        seed_reference,
+        out,
+        strict,
+    } = args;
+    if vehicles.len() < 2 {
+        anyhow::bail!(
+            "compare needs two or more vehicles, got {}: `robosalmon compare A.toml B.toml …` (use `simulate` for one)",
+            vehicles.len()
+        );
+    }
+    if !labels.is_empty() && labels.len() != vehicles.len() {
+        anyhow::bail!(
+            "--labels: {} labels for {} vehicles",
+            labels.len(),
+            vehicles.len()
+        );
+    }
+    let labels = unique_labels(if labels.is_empty() {
+        vehicles.iter().map(|v| default_label(v)).collect()
+    } else {
+        labels
+    });
+    let mut entries = Vec::new();
+    for (v, l) in vehicles.iter().zip(labels) {
+        let cfg = VehicleConfig::load(v, &[])?;
+        out_of_range(strict, &cfg.warnings)?;
+        entries.push(Entry::new(l, cfg));
+    }
+    let stems: Vec<String> = vehicles.iter().map(|v| default_label(v)).collect();
+    let dir = out.unwrap_or_else(|| PathBuf::from(format!("reports/compare-{}", stems.join("-"))));
+    let setup = Setup {
+        name: format!("compare {}", stems.join(", ")),
+        description: String::new(),
+        maneuvers: if maneuvers.is_empty() {
+            Maneuver::ALL.to_vec()
+        } else {
+            maneuvers
+        },
+        seed_reference,
+    };
+    comparison(&dir, &setup, &entries, &[])
+}
+
+/// Runs a comparison into the output folder `dir` (besides the vehicles' files, `inputs` are
+/// files the folder must not hold) and prints its metrics and failed runs.
+pub fn comparison(
+    dir: &Path,
+    setup: &Setup,
+    entries: &[Entry],
+    inputs: &[PathBuf],
+) -> anyhow::Result<()> {
+    let t0 = std::time::Instant::now();
+    let mut inputs = inputs.to_vec();
+    for e in entries {
+        inputs.extend(vehicle_inputs(&e.cfg));
+    }
+    let mut output = claim(dir, "compare", &inputs)?;
+    let staging = output.staging()?;
+    let mut sim = comparison::simulate(setup, entries)?;
+    comparison::write_tables(&staging, &mut sim)?;
+    let doc = robosalmon::report::compare::build(&staging)?;
+    let (stored, _) = robosalmon::report::compare::load(&staging)?;
+    output.commit()?;
+    let mut s = format!(
+        "{}: {} vehicles × {} manoeuvres\n",
+        setup.name,
+        entries.len(),
+        setup.maneuvers.len()
+    );
+    for m in &setup.maneuvers {
+        for k in m.metric_names() {
+            s.push_str(&format!("  {:<36}", format!("{}.{k}", m.name())));
+            for v in &stored.vehicles {
+                let x = v
+                    .runs
+                    .iter()
+                    .find(|r| r.maneuver == *m)
+                    .and_then(|r| r.metrics.get(*k).copied().flatten());
+                s.push_str(&x.map_or_else(|| format!("{:>12}", "–"), |x| format!("{x:>12.4}")));
+            }
+            s.push('\n');
+        }
+    }
+    for v in &stored.vehicles {
+        for r in &v.runs {
+            if let Some(e) = &r.error {
+                s.push_str(&format!(
+                    "warning: {} — {}: {e}\n",
+                    v.label,
+                    r.maneuver.name()
+                ));
+            }
+        }
+    }
+    s.push_str(&format!(
+        "wrote {} ({} figures) and report.md in {:.1} s\n",
+        dir.join("report.html").display(),
+        doc.figures().len(),
+        t0.elapsed().as_secs_f64()
+    ));
+    print!("{s}");
+    Ok(())
+}

@@ -1,0 +1,136 @@
+//! The binary's commands, one module each, and what they share: claiming an output folder,
+//! the out-of-range warnings, the exit-code verdicts and the one-line error. The clap
+//! definitions and the dispatch are in `main.rs`; everything else lives in the library.
+
+pub mod args;
+pub mod checks;
+pub mod compare;
+pub mod identify;
+pub mod run;
+pub mod simulate;
+pub mod synth;
+
+use std::path::{Path, PathBuf};
+
+use robosalmon::outdir::Output;
+
+#[cfg(feature = "mpi")]
+pub use robosalmon::eval::mpi::Cluster;
+
+/// Without the `mpi` feature there is never a cluster (the type has no values).
+#[cfg(not(feature = "mpi"))]
+pub enum Cluster {}
+
+/// Rank 0 of an MPI job (always true without MPI, where there is no job).
+pub fn is_coordinator(c: &Cluster) -> bool {
+    #[cfg(feature = "mpi")]
+    {
+        c.is_coordinator()
+    }
+    #[cfg(not(feature = "mpi"))]
+    {
+        match *c {}
+    }
+}
+
+/// A run that finished but whose result is not a success: the exit code says which
+/// (README, "Exit codes").
+#[derive(Debug)]
+pub struct Verdict {
+    /// The process's exit code.
+    pub code: u8,
+    /// What the user is told (one line).
+    pub message: String,
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Verdict {}
+
+/// Exit code: the study finished, but no design satisfies its constraints.
+pub const EXIT_INFEASIBLE: u8 = 3;
+/// Exit code: the study finished, but every evaluation failed.
+pub const EXIT_ALL_FAILED: u8 = 4;
+
+/// Claims an output folder (see `robosalmon::outdir`) and tells the user when a stale lock
+/// was taken over.
+pub fn claim(dir: &Path, command: &str, inputs: &[PathBuf]) -> anyhow::Result<Output> {
+    let out = Output::claim(dir, command, inputs)?;
+    if let Some(note) = out.took_over() {
+        eprintln!(
+            "{}",
+            robosalmon::error::one_line(&format!("note: {}: {note}", dir.display()))
+        );
+    }
+    Ok(out)
+}
+
+/// Values outside their stated ranges: one warning line each on stderr, or under `--strict`
+/// an error naming the first.
+pub fn out_of_range(strict: bool, warnings: &[String]) -> anyhow::Result<()> {
+    match warnings.first() {
+        Some(first) if strict => anyhow::bail!(
+            "--strict: {first}{}",
+            if warnings.len() > 1 {
+                format!(" (and {} more)", warnings.len() - 1)
+            } else {
+                String::new()
+            }
+        ),
+        _ => {
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
+            Ok(())
+        }
+    }
+}
+
+/// The error as one line: each cause appended once (a cause already quoted by its parent is
+/// not repeated), invisible characters escaped, at most ~300 characters.
+pub fn one_line(e: &anyhow::Error) -> String {
+    let mut s = e.to_string();
+    for c in e.chain().skip(1) {
+        let t = c.to_string();
+        if !s.contains(&t) {
+            s.push_str(": ");
+            s.push_str(&t);
+        }
+    }
+    robosalmon::error::one_line(&format!("error: {s}"))
+}
+
+/// Tells the user why the command line was refused and returns the exit code: help and
+/// version are printed in full (exit 0); anything else is clap's first line, without its
+/// usage block (exit 2).
+pub fn refused(e: &clap::Error) -> u8 {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        let _ = e.print();
+        return if e.use_stderr() { 2 } else { 0 };
+    }
+    let text = e.render().to_string();
+    let first = text
+        .lines()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("error");
+    let first = if first.starts_with("error:") {
+        first.to_string()
+    } else {
+        format!("error: {first}")
+    };
+    eprintln!(
+        "{}",
+        robosalmon::error::one_line(&format!("{first} (see --help)"))
+    );
+    2
+}

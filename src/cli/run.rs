@@ -1,0 +1,277 @@
+//! `robosalmon run`: the file's kind (see `robosalmon::study::job`) decides what runs — a
+//! study (optimisation or DOE, with a progress bar and a journal), an identification, a
+//! calibration suite (its studies one after the other) or a comparison — on this machine or
+//! as one rank of an MPI job.
+
+use std::path::{Path, PathBuf};
+
+use robosalmon::study::comparison;
+use robosalmon::study::job::{Job, JobKind};
+use robosalmon::study::suite::Suite;
+use robosalmon::study::{self, RunOptions, Study};
+
+use super::{claim, is_coordinator, out_of_range, Cluster, Verdict};
+use super::{EXIT_ALL_FAILED, EXIT_INFEASIBLE};
+
+/// The options of `robosalmon run`, and the MPI job this process is part of.
+#[derive(Clone, Copy)]
+pub struct RunArgs<'c> {
+    /// Worker threads (0: all cores).
+    pub jobs: usize,
+    /// Whether to continue from the output folder's journal.
+    pub resume: bool,
+    /// An evaluation budget that replaces the study's.
+    pub budget: Option<usize>,
+    /// Identification: whether invalid data rows are dropped instead of failing.
+    pub drop_invalid: bool,
+    /// Whether a value outside its stated range is an error.
+    pub strict: bool,
+    /// The MPI job this process is a rank of (`None`: it runs alone).
+    pub cluster: Option<&'c Cluster>,
+}
+
+/// The MPI job this process was started in, if any. Without the `mpi` feature, being started
+/// as one of several ranks is an error (each would run the whole study).
+pub fn join_cluster() -> anyhow::Result<Option<Cluster>> {
+    #[cfg(feature = "mpi")]
+    {
+        Ok(Cluster::from_env()?)
+    }
+    #[cfg(not(feature = "mpi"))]
+    {
+        let n = robosalmon::eval::launched_ranks();
+        if n > 1 {
+            anyhow::bail!(
+                "started as one of {n} MPI ranks, but this binary was built without MPI: rebuild with `cargo build --release --features mpi`"
+            );
+        }
+        Ok(None)
+    }
+}
+
+/// Threads of a worker rank: `--jobs`, else its share of the node's cores.
+#[cfg(feature = "mpi")]
+pub fn worker_threads(jobs: usize) -> usize {
+    if jobs > 0 {
+        jobs
+    } else {
+        Cluster::default_worker_threads()
+    }
+}
+
+/// Progress bar on a terminal (stderr); nothing when stderr is not a terminal.
+struct Bar(indicatif::ProgressBar);
+
+impl robosalmon::study::Progress for Bar {
+    fn start(&self, budget: usize) {
+        self.0.set_length(budget as u64);
+    }
+    fn record(&self, _: &robosalmon::eval::Record, best: f64) {
+        self.0.set_message(format!("best {best:.5}"));
+        self.0.inc(1);
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
+/// Runs the file at `path` into `out` (default: the file's own), whatever its kind.
+pub fn run(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Result<()> {
+    let job = Job::read(path)?;
+    match job.kind {
+        JobKind::Identification => super::identify::identify(path, out, args),
+        JobKind::Suite => suite(&Suite::parse(path, &job.text, out)?, args),
+        JobKind::Comparison => {
+            // A comparison is a handful of simulations: rank 0 runs it alone.
+            if args.cluster.is_some_and(|c| !is_coordinator(c)) {
+                return Ok(());
+            }
+            let (setup, entries, default_out) = comparison::load_file(path, &job.text)?;
+            for e in &entries {
+                out_of_range(args.strict, &e.cfg.warnings)?;
+            }
+            super::compare::comparison(
+                &out.unwrap_or(default_out),
+                &setup,
+                &entries,
+                &[path.to_path_buf()],
+            )
+        }
+        JobKind::Study => run_study(path, out, args),
+    }
+}
+
+/// Runs a suite's studies one after the other, after checking that every one loads.
+fn suite(suite: &Suite, args: &RunArgs) -> anyhow::Result<()> {
+    // Check every member first, so a bad one stops the suite before anything runs.
+    for s in &suite.studies {
+        Study::load_with_budget(s, args.budget)?;
+    }
+    // A member that finished without a feasible design (or whose evaluations all failed) does
+    // not stop the others; the suite exits with the first such verdict.
+    let mut verdict: Option<anyhow::Error> = None;
+    for s in &suite.studies {
+        let member = RunArgs {
+            resume: false,
+            drop_invalid: false,
+            ..*args
+        };
+        match run(s, Some(suite.member_out(s)), &member) {
+            Err(e) if e.downcast_ref::<Verdict>().is_some() => {
+                verdict.get_or_insert(e);
+            }
+            other => other?,
+        }
+    }
+    verdict.map_or(Ok(()), Err)
+}
+
+/// Runs an optimisation or DOE study, writes its outputs and prints its result; a worker rank
+/// of an MPI job serves the coordinator's evaluations instead.
+fn run_study(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Result<()> {
+    let RunArgs {
+        jobs,
+        resume,
+        budget,
+        ..
+    } = *args;
+    let study = Study::load_with_budget(path, budget)?;
+    out_of_range(args.strict, &study.warnings)?;
+    #[cfg(feature = "mpi")]
+    let farm = match args.cluster {
+        Some(c) if !c.is_coordinator() => {
+            let problem = robosalmon::study::VehicleProblem::new(&study);
+            c.serve(&problem, worker_threads(jobs), study.file.time_limit_s)?;
+            return Ok(());
+        }
+        Some(c) => Some(c.farm()?),
+        None => None,
+    };
+    let out = out.unwrap_or_else(|| {
+        PathBuf::from(
+            study
+                .file
+                .out
+                .clone()
+                .unwrap_or_else(|| format!("reports/{}", study.file.name)),
+        )
+    });
+    let bar =
+        indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
+    bar.set_style(indicatif::ProgressStyle::with_template(
+        "{spinner} {pos}/{len} evaluations [{elapsed_precise} < {eta}] {per_sec} {msg}",
+    )?);
+    let mut output = claim(&out, "run", &study.input_files())?;
+    let opts = RunOptions {
+        threads: jobs,
+        resume,
+        #[cfg(feature = "mpi")]
+        farm: farm.as_ref().map(|f| f as &dyn robosalmon::eval::Farm),
+        #[cfg(not(feature = "mpi"))]
+        farm: None,
+    };
+    let res = study::run(&study, &opts, &mut output, &Bar(bar));
+    // Release the workers before writing the outputs (they have nothing more to do).
+    #[cfg(feature = "mpi")]
+    drop(farm);
+    let res = res?;
+    robosalmon::report::study::write_study(&out, &study, &res)?;
+    output.finish()?;
+    print!("{}", outcome(&study, &res, &out));
+    verdict(&study, &res, &out)
+}
+
+/// What a finished study prints: its counts and speed, its best design against the baseline,
+/// its sensitivities and notes.
+fn outcome(study: &Study, res: &study::StudyResult, out: &Path) -> String {
+    let c = res.counts;
+    let mut s = format!(
+        "{} ({}): {} evaluations ({} simulated, {} cache hits, {} from the journal, {} failed) in {:.1} s, {:.1} evaluations/s on {} threads\n",
+        study.file.name,
+        study.method,
+        res.records.len(),
+        c.evaluated,
+        c.cache_hits,
+        c.replayed,
+        c.failed,
+        res.wall_s,
+        if res.wall_s > 0.0 { c.evaluated as f64 / res.wall_s } else { 0.0 },
+        res.threads
+    );
+    if let Some(b) = res.best {
+        let rec = &res.records[b];
+        let (_, values) = study.design(&rec.point);
+        if res.best_feasible() == Some(false) {
+            s.push_str(&format!(
+                "no feasible design; the least-violating (evaluation {b}, violation {:.4}):\n",
+                rec.outcome.violation
+            ));
+        } else {
+            s.push_str(&format!("best (evaluation {b}):\n"));
+        }
+        for (v, d) in study.variables.iter().zip(values) {
+            s.push_str(&format!("  {:<34} {d}\n", v.name()));
+        }
+        for o in &study.objectives {
+            let base = res
+                .baseline
+                .as_ref()
+                .map_or(f64::NAN, |r| r.metrics[o.index]);
+            s.push_str(&format!(
+                "  {:<34} {:.5} (baseline {:.5})\n",
+                o.metric, rec.metrics[o.index], base
+            ));
+        }
+    }
+    for sens in &res.sensitivity {
+        s.push_str(&format!(
+            "sensitivity of {} ({}):\n",
+            sens.response, sens.method
+        ));
+        for (v, a, b) in &sens.ranking {
+            s.push_str(&format!("  {v:<34} {a:>10.4} {b:>10.4}\n"));
+        }
+    }
+    for n in &res.notes {
+        s.push_str(&format!("note: {n}\n"));
+    }
+    s.push_str(&format!("wrote {}\n", out.display()));
+    s
+}
+
+/// A finished study whose every evaluation failed, or that found no feasible design, is a
+/// [`Verdict`] with its own exit code.
+fn verdict(study: &Study, res: &study::StudyResult, out: &Path) -> anyhow::Result<()> {
+    if let Some(n) = res.all_failed() {
+        let first = res
+            .records
+            .iter()
+            .find_map(|r| match &r.status {
+                robosalmon::eval::Status::Failed(why) => Some(why.clone()),
+                robosalmon::eval::Status::Ok => None,
+            })
+            .unwrap_or_default();
+        return Err(Verdict {
+            code: EXIT_ALL_FAILED,
+            message: format!(
+                "{}: every evaluation failed ({n} of {n}; the first: {}); the reasons are in {}",
+                study.file.name,
+                robosalmon::error::shown(&first),
+                out.join("evaluations.csv").display()
+            ),
+        }
+        .into());
+    }
+    if res.best_feasible() == Some(false) {
+        return Err(Verdict {
+            code: EXIT_INFEASIBLE,
+            message: format!(
+                "{}: no feasible design: no evaluation satisfies every constraint; {} holds the least-violating design",
+                study.file.name,
+                out.join("best.toml").display()
+            ),
+        }
+        .into());
+    }
+    Ok(())
+}

@@ -1,0 +1,45 @@
+//! `robosalmon simulate`: one manoeuvre of one vehicle, its metrics printed and its outputs
+//! written.
+
+use std::path::PathBuf;
+
+use robosalmon::config::VehicleConfig;
+use robosalmon::maneuver::Maneuver;
+use robosalmon::outdir::vehicle_inputs;
+use robosalmon::study::comparison::default_label;
+
+use super::{claim, out_of_range};
+
+/// Simulates `maneuver` of `vehicle` (with the overrides `sets`) into `out`, by default
+/// `reports/simulate-<vehicle>-<maneuver>/`, and prints the metrics.
+pub fn simulate(
+    vehicle: &str,
+    maneuver: Maneuver,
+    sets: &[String],
+    out: Option<PathBuf>,
+    strict: bool,
+) -> anyhow::Result<()> {
+    let cfg = VehicleConfig::load(vehicle, sets)?;
+    out_of_range(strict, &cfg.warnings)?;
+    let dir = out.unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "reports/simulate-{}-{}",
+            default_label(vehicle),
+            maneuver.name()
+        ))
+    });
+    let mut output = claim(&dir, "simulate", &vehicle_inputs(&cfg))?;
+    let (metrics, traj) = cfg
+        .run(maneuver)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", cfg.path.display()))?;
+    let staging = output.staging()?;
+    robosalmon::report::write_simulation(&staging, &cfg, maneuver, &metrics, &traj)?;
+    output.commit()?;
+    let mut s = format!("{} — {}\n", cfg.name, maneuver.name());
+    for (k, v) in metrics.list() {
+        s.push_str(&format!("  {k:<28} {v:>12.4}\n"));
+    }
+    s.push_str(&format!("wrote {}\n", dir.display()));
+    print!("{s}");
+    Ok(())
+}
