@@ -5,7 +5,7 @@
 //! when asked, the metrics, the run settings and the parameters with their provenance.
 //!
 //! The runner that simulates a comparison and writes those tables is
-//! [`crate::study::comparison`]; the figures are drawn in [`figures`].
+//! [`crate::study::comparison`]; the figures are drawn in `compare/figures.rs`.
 
 use std::path::Path;
 

@@ -1,6 +1,6 @@
 //! A study's results folder: the evaluations table, the best design as a vehicle file, the
 //! summary ([`crate::study::summary`]), the baseline-against-best comparison, and the report
-//! built from those stored tables (its figures and sensitivity tables are in [`figures`]).
+//! built from those stored tables (its figures and sensitivity tables are in `study/figures.rs`).
 
 use std::path::Path;
 

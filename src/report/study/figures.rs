@@ -50,19 +50,19 @@ pub(super) fn add(
     let (name, kind, method) = (&sum.study, sum.kind.as_str(), sum.method.as_str());
     // Figures from the evaluations table.
     doc.push(Block::Heading(2, "Figures".into()));
-    let status = str_column(&df, "status");
+    let status = str_column(df, "status");
     let first: Vec<usize> = (0..df.height())
         .filter(|&i| status[i] == "ok" || status[i] == "failed")
         .collect();
     let ok: Vec<usize> = (0..df.height()).filter(|&i| status[i] == "ok").collect();
-    let best_flag = f64_column(&df, "best");
+    let best_flag = f64_column(df, "best");
     let best_row = (0..df.height()).find(|&i| best_flag[i] > 0.5);
     let mut fig =
         |stem: String, svg: String, caption: String| doc.push(Block::Figure { stem, svg, caption });
     let e = |x: String| werr(dir, x);
     if kind != "doe" && method != "nsga2" {
-        let x: Vec<f64> = f64_column(&df, "index").iter().map(|i| i + 1.0).collect();
-        let cost = f64_column(&df, "cost");
+        let x: Vec<f64> = f64_column(df, "index").iter().map(|i| i + 1.0).collect();
+        let cost = f64_column(df, "cost");
         let mut b = f64::INFINITY;
         let running: Vec<f64> = cost
             .iter()
@@ -105,7 +105,7 @@ pub(super) fn add(
         fig("convergence".into(), svg, "Cost of each evaluation (the weighted, scaled objectives plus the constraint penalty) and the best so far.".into());
     }
     if method == "nsga2" && objectives.len() >= 2 {
-        let pareto = f64_column(&df, "pareto");
+        let pareto = f64_column(df, "pareto");
         let m: Vec<String> = objectives.iter().map(|o| o.metric.clone()).collect();
         let pairs: Vec<(usize, usize)> = if m.len() >= 3 {
             vec![(0, 1), (0, 2), (1, 2)]
@@ -113,7 +113,7 @@ pub(super) fn add(
             vec![(0, 1)]
         };
         for (a, b) in pairs {
-            let (ca, cb) = (f64_column(&df, &m[a]), f64_column(&df, &m[b]));
+            let (ca, cb) = (f64_column(df, &m[a]), f64_column(df, &m[b]));
             let pick = |rows: &[usize], c: &[f64]| rows.iter().map(|&i| c[i]).collect::<Vec<f64>>();
             let mut front: Vec<usize> = (0..df.height()).filter(|&i| pareto[i] > 0.5).collect();
             front.sort_by(|&p, &q| ca[p].total_cmp(&ca[q]));
@@ -184,7 +184,7 @@ pub(super) fn add(
     };
     if !cont.is_empty() && !outs.is_empty() && ok.len() >= 2 {
         let axes: Vec<String> = cont.iter().chain(&outs).cloned().collect();
-        let cols: Vec<Vec<f64>> = axes.iter().map(|a| f64_column(&df, a)).collect();
+        let cols: Vec<Vec<f64>> = axes.iter().map(|a| f64_column(df, a)).collect();
         let rows: Vec<Vec<f64>> = ok
             .iter()
             .map(|&i| cols.iter().map(|c| c[i]).collect())
@@ -206,12 +206,12 @@ pub(super) fn add(
     }
     if kind == "doe" {
         for resp in responses {
-            let ys = f64_column(&df, resp);
+            let ys = f64_column(df, resp);
             let yv: Vec<f64> = first.iter().map(|&i| ys[i]).collect();
             let xs: Vec<Vec<f64>> = cont
                 .iter()
                 .map(|v| {
-                    let c = f64_column(&df, v);
+                    let c = f64_column(df, v);
                     first.iter().map(|&i| c[i]).collect()
                 })
                 .collect();
