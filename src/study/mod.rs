@@ -9,7 +9,11 @@
 //! journal to the exact point where it stopped.
 
 pub mod catalogue;
+pub mod comparison;
+pub mod job;
 pub mod spec;
+pub mod suite;
+pub mod summary;
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
