@@ -25,9 +25,11 @@ pub mod linear;
 mod lm;
 pub mod model;
 mod spec;
+mod summary;
 mod uncertainty;
 
 pub use fit::{fit, fit_with, FitResult, StartCost};
 pub use lm::{levenberg_marquardt, LmResult, ResidualFn};
 pub use spec::{ChannelSpec, Identification, IdentifyFile, ParameterSpec};
+pub use summary::{ChannelSummary, FirstEstimate, IdentSummary, ParameterSummary, ProfileSummary};
 pub use uncertainty::{identifiability_warnings, profile, t975, uncertainty, Profile, Uncertainty};

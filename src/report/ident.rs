@@ -5,16 +5,15 @@
 use std::path::Path;
 
 use polars::prelude::*;
-use serde_json::json;
 
 use super::compare::{self, Entry, Setup};
 use super::doc::{num, sig, Block, Doc};
 use super::plots::{render, render_matrix, Figure, Series, REFERENCE};
-use super::study::{f64_column, jcount, jnum, jstr};
+use super::study::f64_column;
 use super::table::{write_csv, write_parquet};
 use super::{werr, write_doc, ReportError};
 use crate::ident::data::Channel;
-use crate::ident::{FitResult, Identification};
+use crate::ident::{ChannelSummary, FirstEstimate, FitResult, IdentSummary, Identification};
 use crate::maneuver::Maneuver;
 use crate::study::{write_atomic, StudyError};
 
@@ -115,7 +114,7 @@ pub fn write_identification(
         Vec::new(),
         Vec::new(),
     );
-    let mut stats = serde_json::Map::new();
+    let mut stats = std::collections::BTreeMap::new();
     for &(ch, sd) in &id.channels {
         let (mut ss, mut n, mut all) = (0.0, 0usize, Vec::new());
         for (run, m) in id.runs.iter().zip(&sim) {
@@ -140,7 +139,12 @@ pub fn write_identification(
             let tot: f64 = all.iter().map(|y| (y - mean).powi(2)).sum();
             stats.insert(
                 ch.name().to_string(),
-                json!({"rmse_si": (ss / n as f64).sqrt(), "r2": 1.0 - ss / tot, "samples": n, "sigma_si": sd}),
+                ChannelSummary {
+                    r2: 1.0 - ss / tot,
+                    rmse_si: (ss / n as f64).sqrt(),
+                    samples: n,
+                    sigma_si: sd,
+                },
             );
         }
     }
@@ -160,43 +164,7 @@ pub fn write_identification(
     write_parquet(&mut df, &dir.join("residuals.parquet")).map_err(|e| err(dir, e))?;
     write_csv(&mut df, &dir.join("residuals.csv")).map_err(|e| err(dir, e))?;
     // summary.json
-    let params: Vec<serde_json::Value> = id
-        .file
-        .parameters
-        .iter()
-        .enumerate()
-        .map(|(i, q)| json!({"key": q.key, "estimate": th[i], "std_err": u.std_err[i], "ci95": [th[i] - u.ci95[i], th[i] + u.ci95[i]], "initial": id.initial[i]}))
-        .collect();
-    let summary = json!({
-        "study": id.file.name,
-        "kind": "identify",
-        "runs": id.runs.iter().map(|r| r.id.clone()).collect::<Vec<_>>(),
-        "rows_dropped": id.dropped,
-        "parameters": params,
-        "channels": stats,
-        "cost": fit.best.cost,
-        "reduced_chi2": u.s2,
-        "dof": u.dof,
-        "condition_jtj": u.condition,
-        "iterations": fit.best.iterations,
-        "evaluations": fit.evaluations,
-        "start_costs": fit.start_costs,
-        "wall_time_s": fit.wall_s,
-        "warnings": fit.warnings,
-        "first_estimate": match &fit.first_estimate {
-            Ok(e) => json!({
-                "method": "sign-constrained linear least squares on the integral surge equation (Clarabel), given m + m_a",
-                "surge_mass_kg_assumed": e.surge_mass_kg,
-                "thrust_scale_n_s2": e.thrust_scale_n_s2,
-                "effective_drag_kg_per_m": e.drag_kg_per_m,
-                "windows": e.windows,
-                "relative_residual": e.relative_residual,
-            }),
-            Err(why) => json!({"unavailable": why}),
-        },
-        "correlation": (0..id.n_params()).map(|i| (0..id.n_params()).map(|j| u.correlation[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
-        "profiles": fit.profiles.iter().map(|p| json!({"key": p.key, "grid": p.grid, "delta_chi2": p.delta_chi2, "ci95": [p.low, p.high]})).collect::<Vec<_>>(),
-    });
+    let summary = IdentSummary::new(id, fit, stats);
     let text = serde_json::to_string_pretty(&summary).map_err(|e| err(dir, e))?;
     write_atomic(&dir.join("summary.json"), (text + "\n").as_bytes())?;
     // The initial vehicle against the fitted one on every manoeuvre, then the report.
@@ -228,18 +196,6 @@ pub fn write_identification(
     Ok(())
 }
 
-/// The strings of array `key` of a JSON object (empty when missing).
-fn strings(v: &serde_json::Value, key: &str) -> Vec<String> {
-    v.get(key)
-        .and_then(|v| v.as_array())
-        .map(|a| {
-            a.iter()
-                .filter_map(|x| x.as_str().map(str::to_string))
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
 fn channel_unit(name: &str) -> (String, f64) {
     Channel::ALL.iter().find(|c| c.name() == name).map_or_else(
         || (name.to_string(), 1.0),
@@ -258,41 +214,39 @@ fn channel_unit(name: &str) -> (String, f64) {
 /// A [`ReportError`] naming the missing or malformed file.
 #[allow(clippy::too_many_lines)]
 pub fn build(dir: &Path) -> Result<Doc, ReportError> {
-    let sum: serde_json::Value = super::read_json(&dir.join("summary.json"))?;
+    let sum: IdentSummary = super::read_json(&dir.join("summary.json"))?;
     let df = super::read_parquet(&dir.join("residuals.parquet"))?;
-    let g = |k: &str| jnum(&sum, k);
-    let name = jstr(&sum, "study");
-    let mut doc = Doc::new(format!("{name}: identification"));
-    let runs = strings(&sum, "runs");
+    let mut doc = Doc::new(format!("{}: identification", sum.study));
+    let runs = &sum.runs;
     doc.push(Block::Para(format!(
         "Bounded Levenberg–Marquardt fit of the model to {} measured run(s) ({}), multi-start; 95 % intervals from s²(JᵀJ)⁻¹ with Student-t quantiles, and profile-likelihood intervals.",
         runs.len(),
         runs.join(", ")
     )));
-    let int = |k: &str| jcount(&sum, k);
     doc.push(Block::Table {
         caption: "Fit".into(),
         head: vec!["quantity".into(), "value".into()],
         rows: vec![
-            vec!["weighted cost ½Σ(r/σ)²".into(), num(g("cost"), 4)],
+            vec!["weighted cost ½Σ(r/σ)²".into(), num(sum.cost, 4)],
             vec![
                 "reduced χ² (s²; ≈ 1 when the stated σ are right)".into(),
-                num(g("reduced_chi2"), 4),
+                num(sum.reduced_chi2, 4),
             ],
-            vec!["degrees of freedom".into(), int("dof")],
-            vec!["condition number of JᵀJ".into(), num(g("condition_jtj"), 3)],
-            vec!["Levenberg–Marquardt iterations".into(), int("iterations")],
-            vec!["simulations".into(), int("evaluations")],
-            vec!["rows dropped (--drop-invalid)".into(), int("rows_dropped")],
-            vec!["wall-clock time (s)".into(), num(g("wall_time_s"), 2)],
+            vec!["degrees of freedom".into(), sum.dof.to_string()],
+            vec!["condition number of JᵀJ".into(), num(sum.condition_jtj, 3)],
+            vec![
+                "Levenberg–Marquardt iterations".into(),
+                sum.iterations.to_string(),
+            ],
+            vec!["simulations".into(), sum.evaluations.to_string()],
+            vec![
+                "rows dropped (--drop-invalid)".into(),
+                sum.rows_dropped.to_string(),
+            ],
+            vec!["wall-clock time (s)".into(), num(sum.wall_time_s, 2)],
         ],
     });
     // Parameters with their intervals.
-    let params = sum
-        .get("parameters")
-        .and_then(|v| v.as_array())
-        .cloned()
-        .unwrap_or_default();
     let pc = dir.join("parameters.csv");
     let ptext = std::fs::read_to_string(&pc).map_err(|e| werr(&pc, e))?;
     let mut rows = Vec::new();
@@ -331,7 +285,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
         .to_vec(),
         rows,
     });
-    if let Some(ch) = sum.get("channels").and_then(|v| v.as_object()) {
+    if !sum.channels.is_empty() {
         doc.push(Block::Table {
             caption: "Residuals per channel".into(),
             head: [
@@ -344,48 +298,39 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
             ]
             .map(String::from)
             .to_vec(),
-            rows: ch
+            rows: sum
+                .channels
                 .iter()
-                .map(|(k, v)| {
-                    let f = |n: &str| {
-                        v.get(n)
-                            .and_then(serde_json::Value::as_f64)
-                            .unwrap_or(f64::NAN)
-                    };
+                .map(|(k, c)| {
                     vec![
                         format!("`{k}`"),
-                        num(f("samples"), 0),
-                        num(f("sigma_si"), 4),
-                        num(f("rmse_si"), 4),
-                        num(f("rmse_si") / f("sigma_si"), 3),
-                        num(f("r2"), 4),
+                        num(c.samples as f64, 0),
+                        num(c.sigma_si, 4),
+                        num(c.rmse_si, 4),
+                        num(c.rmse_si / c.sigma_si, 3),
+                        num(c.r2, 4),
                     ]
                 })
                 .collect(),
         });
     }
-    let warnings = strings(&sum, "warnings");
-    if warnings.is_empty() {
+    if sum.warnings.is_empty() {
         doc.push(Block::Para(
             "No identifiability warnings (bounds, |ρ| > 0.95, ill-conditioning, SE ≥ |θ|).".into(),
         ));
     } else {
         doc.push(Block::Para("Identifiability warnings:".into()));
-        doc.push(Block::List(warnings));
+        doc.push(Block::List(sum.warnings.clone()));
     }
-    if let Some(fe) = sum.get("first_estimate") {
-        if let Some(s) = fe
-            .get("thrust_scale_n_s2")
-            .and_then(serde_json::Value::as_f64)
-        {
-            let k = fe
-                .get("effective_drag_kg_per_m")
-                .and_then(serde_json::Value::as_f64)
-                .unwrap_or(f64::NAN);
-            let m = fe
-                .get("surge_mass_kg_assumed")
-                .and_then(serde_json::Value::as_f64)
-                .unwrap_or(f64::NAN);
+    if let FirstEstimate::Estimate {
+        effective_drag_kg_per_m: k,
+        surge_mass_kg_assumed: m,
+        thrust_scale_n_s2: s,
+        ..
+    } = sum.first_estimate
+    {
+        // A thrust scale stored as `null` (not finite) was never shown.
+        if !s.is_nan() {
             doc.push(Block::Para(format!(
                 "First estimate (Clarabel, sign-constrained linear least squares on the integral surge equation, m + m_a = {} kg assumed): thrust scale {} N·s², effective drag {} kg/m.",
                 num(m, 3), num(s, 4), num(k, 4)
@@ -483,65 +428,34 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
         doc.push(Block::Figure { stem, svg, caption: format!("Run `{r}`: residuals of `{c}` in units of the stated σ (white noise within ±2 when the model fits).") });
     }
     // Correlation matrix and profiles from summary.json.
-    let labels: Vec<String> = params
-        .iter()
-        .filter_map(|p| p.get("key").and_then(|k| k.as_str()).map(str::to_string))
-        .collect();
-    let corr: Vec<Vec<f64>> = sum
-        .get("correlation")
-        .and_then(|v| v.as_array())
-        .map(|rows| {
-            rows.iter()
-                .map(|r| {
-                    r.as_array()
-                        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
-                        .unwrap_or_default()
-                })
-                .collect()
-        })
-        .unwrap_or_default();
+    let labels: Vec<String> = sum.parameters.iter().map(|p| p.key.clone()).collect();
+    let corr = &sum.correlation;
     if !labels.is_empty() && corr.len() == labels.len() {
-        let svg = render_matrix("parameter correlations", &labels, &corr, dir, "correlation")
+        let svg = render_matrix("parameter correlations", &labels, corr, dir, "correlation")
             .map_err(e)?;
         doc.push(Block::Figure { stem: "correlation".into(), svg, caption: "Correlations of the estimates (from s²(JᵀJ)⁻¹): |ρ| > 0.95 means the data constrain a combination, not each parameter.".into() });
     }
-    for p in sum
-        .get("profiles")
-        .and_then(|v| v.as_array())
-        .cloned()
-        .unwrap_or_default()
-    {
-        let key = p
-            .get("key")
-            .and_then(|k| k.as_str())
-            .unwrap_or("")
-            .to_string();
-        let arr = |k: &str| -> Vec<f64> {
-            p.get(k)
-                .and_then(|v| v.as_array())
-                .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
-                .unwrap_or_default()
-        };
-        let (grid, d) = (arr("grid"), arr("delta_chi2"));
+    for p in &sum.profiles {
+        let (key, grid, d) = (&p.key, &p.grid, &p.delta_chi2);
         let limit = vec![3.84; grid.len()];
         let stem = format!("profile_{}", key.replace('.', "_"));
         let svg = render(
             &Figure {
                 title: &format!("profile likelihood: {key}"),
-                x_label: &key,
+                x_label: key,
                 y_label: "Δχ² (others re-fitted)",
                 series: vec![
                     Series {
                         label: "profile",
-                        x: &grid,
-                        y: &d,
+                        x: grid,
+                        y: d,
                         dashed: false,
                         markers: false,
                         color: Some(0),
                     },
                     Series {
                         label: "95 % (3.84)",
-                        x: &grid,
+                        x: grid,
                         y: &limit,
                         dashed: true,
                         markers: false,
@@ -569,4 +483,23 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
     ]));
     write_doc(dir, &doc)?;
     Ok(doc)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_summary_without_a_field_is_a_one_line_error_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("summary.json"),
+            "{\"kind\": \"identify\", \"study\": \"fit\"}\n",
+        )
+        .unwrap();
+        let e = super::build(dir.path()).unwrap_err().to_string();
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(
+            e.contains("summary.json") && e.contains("missing field `channels`"),
+            "{e}"
+        );
+    }
 }
