@@ -147,7 +147,8 @@ pub enum LoadError {
     Table {
         /// File path.
         path: PathBuf,
-        /// 1-based data row (the header is row 0).
+        /// The row: in a CSV file its 1-based line, counting the header and any blank or
+        /// comment lines (see [`crate::csv`]); in a Parquet table the 1-based data row.
         row: usize,
         /// Column name.
         column: String,

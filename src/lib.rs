@@ -14,6 +14,7 @@
 
 pub mod bench;
 pub mod config;
+pub mod csv;
 pub mod error;
 pub mod eval;
 pub mod ident;

@@ -328,7 +328,7 @@ fn a_bad_propeller_table_names_row_and_column() {
         &out,
     );
     assert!(
-        err.contains("thrust.csv: row 3, column `thrust_n`"),
+        err.contains("thrust.csv: row 4, column `thrust_n`"),
         "{err}"
     );
     // The same file with the cell filled is a valid measured table and runs.

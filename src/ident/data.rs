@@ -13,6 +13,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use crate::csv::error as table_err;
 use crate::error::{limits, LoadError};
 
 /// A measured channel, in SI units once loaded.
@@ -194,8 +195,12 @@ pub struct Dataset {
 
 /// A table as text cells or numbers, row-major, before validation.
 struct Raw {
+    /// The column names in file order.
     header: Vec<String>,
-    /// (row number for errors, cells: `None` = empty/NaN, `Some(Ok(x))`, `Some(Err(text))`).
+    /// The header's row for errors: its line in a CSV file, 1 in a Parquet file.
+    header_row: usize,
+    /// (row number for errors, cells): a CSV row's line in the file, a Parquet row's
+    /// 1-based index.
     rows: Vec<(usize, Vec<Cell>)>,
 }
 
@@ -206,66 +211,35 @@ enum Cell {
     Empty,
 }
 
-fn table_err(path: &Path, row: usize, column: &str, message: impl Into<String>) -> LoadError {
-    LoadError::Table {
-        path: path.to_path_buf(),
-        row,
-        column: column.to_string(),
-        message: message.into(),
-    }
-}
-
 fn read_csv(path: &Path, text: &str) -> Result<Raw, LoadError> {
-    let text = crate::error::without_bom(text);
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
-    let (_, head) = lines
-        .next()
-        .ok_or_else(|| table_err(path, 1, "", "empty file"))?;
-    let header: Vec<String> = head.split(',').map(|h| h.trim().to_string()).collect();
-    let mut rows = Vec::new();
-    for (i, l) in lines {
-        if rows.len() >= limits::MAX_TANK_ROWS {
-            return Err(table_err(
-                path,
-                i + 1,
-                "",
-                format!(
-                    "more than {} rows: a tank-test file is limited to that many",
-                    limits::MAX_TANK_ROWS
-                ),
-            ));
-        }
-        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-        if cells.len() != header.len() {
-            let col = header
-                .get(cells.len().min(header.len() - 1))
-                .map_or("", String::as_str);
-            return Err(table_err(
-                path,
-                i + 1,
-                col,
-                format!("{} cells, the header has {}", cells.len(), header.len()),
-            ));
-        }
-        rows.push((
-            i + 1,
-            cells
-                .iter()
+    let dialect = crate::csv::Dialect {
+        max_rows: limits::MAX_TANK_ROWS,
+        ..crate::csv::Dialect::PLAIN
+    };
+    let table = crate::csv::parse(path, text, dialect)?;
+    let rows = table
+        .rows
+        .into_iter()
+        .map(|r| {
+            let cells = r
+                .cells
+                .into_iter()
                 .map(|c| {
                     if c.is_empty() {
                         Cell::Empty
                     } else {
-                        c.parse::<f64>()
-                            .map_or_else(|_| Cell::Text((*c).to_string()), Cell::Num)
+                        c.parse::<f64>().map_or(Cell::Text(c), Cell::Num)
                     }
                 })
-                .collect(),
-        ));
-    }
-    Ok(Raw { header, rows })
+                .collect();
+            (r.line, cells)
+        })
+        .collect();
+    Ok(Raw {
+        header: table.header,
+        header_row: table.header_line,
+        rows,
+    })
 }
 
 fn read_parquet(path: &Path) -> Result<Raw, LoadError> {
@@ -360,7 +334,11 @@ fn read_parquet(path: &Path) -> Result<Raw, LoadError> {
     let rows = (0..n)
         .map(|i| (i + 1, cols.iter().map(|c| c[i].clone()).collect()))
         .collect();
-    Ok(Raw { header, rows })
+    Ok(Raw {
+        header,
+        header_row: 1,
+        rows,
+    })
 }
 
 /// Loads one file (`.csv` or `.parquet`).
@@ -394,24 +372,29 @@ pub fn parse_csv(path: &Path, text: &str, drop_invalid: bool) -> Result<Dataset,
 fn validate(path: &Path, raw: Raw, drop_invalid: bool) -> Result<Dataset, LoadError> {
     let mut kinds = Vec::new();
     for name in &raw.header {
-        let c = column_of(name).map_err(|m| table_err(path, 1, name, m))?;
+        let c = column_of(name).map_err(|m| table_err(path, raw.header_row, name, m))?;
         if kinds.contains(&c)
             || matches!(c, Column::Measured(Channel::Psi, _))
                 && kinds
                     .iter()
                     .any(|k| matches!(k, Column::Measured(Channel::Psi, _)))
         {
-            return Err(table_err(path, 1, name, "given twice"));
+            return Err(table_err(path, raw.header_row, name, "given twice"));
         }
         kinds.push(c);
     }
     if !kinds.contains(&Column::Time) {
-        return Err(table_err(path, 1, "t_s", "missing required column `t_s`"));
+        return Err(table_err(
+            path,
+            raw.header_row,
+            "t_s",
+            "missing required column `t_s`",
+        ));
     }
     if !kinds.iter().any(|k| matches!(k, Column::Measured(..))) {
         return Err(table_err(
             path,
-            1,
+            raw.header_row,
             "",
             "no measured channel (u_m_s, x_m, y_m, psi_deg, psi_rad, r_rad_s, servo_deg)",
         ));

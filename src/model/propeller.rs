@@ -149,56 +149,39 @@ pub fn scale_corrected(
 }
 
 impl PropellerTable {
-    /// Loads a table from CSV text (`#` starts a comment line). `path` is for error messages.
+    /// Loads a table from CSV text (`#` starts a comment line; header names are
+    /// case-insensitive). `path` is for error messages.
     ///
     /// # Errors
-    /// Names the file, the data row and the column of the first bad cell.
+    /// Names the file, the line and the column of the first bad cell (rows are numbered by
+    /// their line in the file, as [`crate::csv`] does).
     pub fn parse(path: &Path, text: &str) -> Result<Self, LoadError> {
-        let err = |row: usize, column: &str, message: String| LoadError::Table {
-            path: path.to_path_buf(),
-            row,
-            column: column.to_string(),
-            message,
+        let dialect = crate::csv::Dialect {
+            lowercase_header: true,
+            ..crate::csv::Dialect::PLAIN
         };
-        let mut lines = text
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty() && !l.starts_with('#'));
-        let header: Vec<String> = lines
-            .next()
-            .ok_or_else(|| err(0, "-", "the table is empty".into()))?
-            .split(',')
-            .map(|s| s.trim().to_ascii_lowercase())
-            .collect();
+        let table = crate::csv::parse(path, text, dialect)?;
+        let err = |line: usize, column: &str, message: String| {
+            crate::csv::error(path, line, column, message)
+        };
+        let header = &table.header;
+        let lines: Vec<usize> = table.rows.iter().map(|r| r.line).collect();
         let mut cols: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
-        for (r, line) in lines.enumerate() {
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-            if cells.len() != header.len() {
-                return Err(err(
-                    r + 1,
-                    "-",
-                    format!("has {} cells, the header has {}", cells.len(), header.len()),
-                ));
-            }
-            for (c, cell) in cells.iter().enumerate() {
-                let v: f64 = cell
-                    .parse()
-                    .map_err(|_| err(r + 1, &header[c], format!("`{cell}` is not a number")))?;
-                if !v.is_finite() {
-                    return Err(err(r + 1, &header[c], format!("`{cell}` is not finite")));
-                }
-                cols[c].push(v);
+        for row in &table.rows {
+            for (c, cell) in row.cells.iter().enumerate() {
+                cols[c].push(crate::csv::number(path, row.line, &header[c], cell)?);
             }
         }
         let col = |name: &str| header.iter().position(|h| h == name);
         let increasing = |name: &str, xs: &[f64]| -> Result<(), LoadError> {
             if xs.len() < 2 {
-                return Err(err(xs.len(), name, "needs at least two rows".into()));
+                let last = lines.last().copied().unwrap_or(table.header_line);
+                return Err(err(last, name, "needs at least two rows".into()));
             }
             for i in 1..xs.len() {
                 if xs[i] <= xs[i - 1] {
                     return Err(err(
-                        i + 1,
+                        lines[i],
                         name,
                         format!("{} does not increase (previous row {})", xs[i], xs[i - 1]),
                     ));
@@ -209,7 +192,7 @@ impl PropellerTable {
         if let (Some(j), Some(kt), Some(kq)) = (col("j"), col("kt"), col("kq")) {
             increasing("j", &cols[j])?;
             if cols[j][0] < 0.0 {
-                return Err(err(1, "j", format!("{} is negative", cols[j][0])));
+                return Err(err(lines[0], "j", format!("{} is negative", cols[j][0])));
             }
             return Ok(Self::OpenWater {
                 j: cols[j].clone(),
@@ -220,10 +203,14 @@ impl PropellerTable {
         if let (Some(rpm), Some(th)) = (col("rpm"), col("thrust_n")) {
             increasing("rpm", &cols[rpm])?;
             if cols[rpm][0] < 0.0 {
-                return Err(err(1, "rpm", format!("{} is negative", cols[rpm][0])));
+                return Err(err(
+                    lines[0],
+                    "rpm",
+                    format!("{} is negative", cols[rpm][0]),
+                ));
             }
             if let Some((i, v)) = cols[th].iter().enumerate().find(|(_, v)| **v < 0.0) {
-                return Err(err(i + 1, "thrust_n", format!("{v} is negative")));
+                return Err(err(lines[i], "thrust_n", format!("{v} is negative")));
             }
             return Ok(Self::ThrustRpm {
                 rpm: cols[rpm].clone(),
@@ -232,7 +219,7 @@ impl PropellerTable {
             });
         }
         Err(err(
-            0,
+            table.header_line,
             &header.join(","),
             "expected columns `j,kt,kq` (open water) or `rpm,thrust_n[,torque_n_m]` (measured)"
                 .into(),
@@ -244,10 +231,7 @@ impl PropellerTable {
     /// # Errors
     /// On I/O failure or a bad table.
     pub fn load(path: &Path) -> Result<Self, LoadError> {
-        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::error::read_text(path)?;
         Self::parse(path, &text)
     }
 
@@ -403,11 +387,11 @@ mod tests {
         let e = PropellerTable::parse(p, "rpm,thrust_n\n0,0\n1000,x\n")
             .unwrap_err()
             .to_string();
-        assert_eq!(e, "t.csv: row 2, column `thrust_n`: `x` is not a number");
+        assert_eq!(e, "t.csv: row 3, column `thrust_n`: `x` is not a number");
         let e = PropellerTable::parse(p, "rpm,thrust_n\n0,0\n1000,0.3\n900,0.4\n")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("row 3, column `rpm`"), "{e}");
+        assert!(e.contains("row 4, column `rpm`"), "{e}");
         let t = PropellerTable::parse(p, "rpm,thrust_n\n0,0\n1000,0.3\n2000,1.2\n").unwrap();
         let (th, q) = t.thrust_torque(1500.0 / 60.0, 0.3, 0.04, 1000.0, 0.01);
         assert_relative_eq!(th, 0.75, epsilon = 1e-12);

@@ -30,31 +30,6 @@ pub struct CatalogueRow {
     cells: HashMap<String, String>,
 }
 
-/// Splits one CSV record (RFC 4180 quoting).
-fn split_record(line: &str) -> Result<Vec<String>, String> {
-    let mut out = Vec::new();
-    let mut cell = String::new();
-    let mut chars = line.chars().peekable();
-    let mut quoted = false;
-    while let Some(c) = chars.next() {
-        match (quoted, c) {
-            (true, '"') if chars.peek() == Some(&'"') => {
-                cell.push('"');
-                chars.next();
-            }
-            (true, '"') => quoted = false,
-            (false, '"') if cell.is_empty() => quoted = true,
-            (false, ',') => out.push(std::mem::take(&mut cell)),
-            (_, c) => cell.push(c),
-        }
-    }
-    if quoted {
-        return Err("unterminated quoted cell".into());
-    }
-    out.push(cell);
-    Ok(out.into_iter().map(|c| c.trim().to_string()).collect())
-}
-
 impl Catalogue {
     /// Loads a catalogue and checks that every row has every cell.
     ///
@@ -70,44 +45,24 @@ impl Catalogue {
     /// # Errors
     /// As [`Catalogue::load`].
     pub fn parse(path: &Path, text: &str) -> Result<Self, LoadError> {
-        let text = crate::error::without_bom(text);
-        let err = |row: usize, column: &str, message: String| LoadError::Table {
-            path: path.to_path_buf(),
-            row,
-            column: column.to_string(),
-            message,
+        let dialect = crate::csv::Dialect {
+            quoted: true,
+            ..crate::csv::Dialect::PLAIN
         };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-        let (hline, header) = lines
-            .next()
-            .ok_or_else(|| err(1, "", "empty catalogue".into()))?;
-        let columns = split_record(header).map_err(|m| err(hline + 1, "", m))?;
+        let table = crate::csv::parse(path, text, dialect)?;
+        let err = |line: usize, column: &str, message: String| {
+            crate::csv::error(path, line, column, message)
+        };
+        let columns = table.header;
         if !columns.iter().any(|c| c == "name") {
             return Err(err(
-                hline + 1,
+                table.header_line,
                 "name",
                 "the header has no `name` column".into(),
             ));
         }
         let mut rows = Vec::new();
-        for (i, l) in lines {
-            let line = i + 1;
-            let cells = split_record(l).map_err(|m| err(line, "", m))?;
-            if cells.len() != columns.len() {
-                let column = columns.get(cells.len()).map_or("", String::as_str);
-                return Err(err(
-                    line,
-                    column,
-                    format!(
-                        "{} cells, the header has {} (missing value?)",
-                        cells.len(),
-                        columns.len()
-                    ),
-                ));
-            }
+        for crate::csv::Row { line, cells } in table.rows {
             if let Some((c, _)) = columns.iter().zip(&cells).find(|(_, v)| v.is_empty()) {
                 return Err(err(line, c, "missing value".into()));
             }
@@ -119,7 +74,7 @@ impl Catalogue {
             rows.push(CatalogueRow { line, name, cells });
         }
         if rows.is_empty() {
-            return Err(err(hline + 1, "", "no rows".into()));
+            return Err(err(table.header_line, "", "no rows".into()));
         }
         Ok(Self {
             path: path.to_path_buf(),
@@ -134,10 +89,7 @@ impl Catalogue {
     /// An unknown column or a cell that is not a finite number.
     pub fn number(&self, row: &CatalogueRow, column: &str) -> Result<f64, LoadError> {
         let cell = self.cell(row, column)?;
-        cell.parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| self.table_err(row.line, column, format!("`{cell}` is not a number")))
+        crate::csv::number(&self.path, row.line, column, cell)
     }
 
     /// A list cell of numbers separated by `;`.
@@ -147,15 +99,7 @@ impl Catalogue {
     pub fn numbers(&self, row: &CatalogueRow, column: &str) -> Result<Vec<f64>, LoadError> {
         let cell = self.cell(row, column)?;
         cell.split(';')
-            .map(|p| {
-                p.trim()
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        self.table_err(row.line, column, format!("`{p}` is not a number"))
-                    })
-            })
+            .map(|p| crate::csv::number(&self.path, row.line, column, p.trim()))
             .collect()
     }
 
@@ -165,21 +109,13 @@ impl Catalogue {
     /// An unknown column.
     pub fn cell<'r>(&self, row: &'r CatalogueRow, column: &str) -> Result<&'r str, LoadError> {
         row.cells.get(column).map(String::as_str).ok_or_else(|| {
-            self.table_err(
+            crate::csv::error(
+                &self.path,
                 row.line,
                 column,
                 format!("no such column (columns: {})", self.columns.join(", ")),
             )
         })
-    }
-
-    fn table_err(&self, row: usize, column: &str, message: String) -> LoadError {
-        LoadError::Table {
-            path: self.path.clone(),
-            row,
-            column: column.to_string(),
-            message,
-        }
     }
 }
 
