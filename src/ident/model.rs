@@ -11,30 +11,31 @@
 use std::collections::BTreeMap;
 
 use super::data::{Channel, InputKind, Run};
-use crate::config::format_f64;
-use crate::config::{Model, VehicleConfig, VehicleKind};
+use crate::config::{Assignment, Model, VehicleConfig, VehicleKind, VehicleSpec};
 use crate::math::ssa;
 use crate::model::vehicle::{Input, Vehicle};
 use crate::optim::{rng_from, StudyRng};
 use crate::sim::{simulate, Trajectory};
 
-/// The `--set` overrides that give a vehicle a run's drive limits.
+/// The values that give a vehicle a run's drive limits (key, value in the file's unit).
 ///
 /// # Errors
 /// Inputs missing for the vehicle kind, or an amplitude that varies within the run.
-pub fn run_sets(kind: VehicleKind, run: &Run) -> Result<Vec<String>, String> {
+pub fn run_values(kind: VehicleKind, run: &Run) -> Result<Vec<(&'static str, f64)>, String> {
     let need = |k: InputKind, name: &str| {
         run.inputs
             .get(&k)
             .ok_or_else(|| format!("run `{}` has no `{name}` column", run.id))
     };
+    let largest = |v: &[f64]| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let mut values = Vec::new();
     match kind {
         VehicleKind::Tendon => {
             let f = need(InputKind::TailFreq, "tail_freq_hz")?;
-            let mut sets = vec![format!(
-                "drive.max_tail_freq_hz={}",
-                format_f64(f.iter().copied().fold(0.0, f64::max).max(1e-6))
-            )];
+            values.push((
+                "drive.max_tail_freq_hz",
+                f.iter().copied().fold(0.0, f64::max).max(1e-6),
+            ));
             if let Some(a) = run.inputs.get(&InputKind::TailAmplitude) {
                 if a.iter().any(|x| (x - a[0]).abs() > 1e-12) {
                     return Err(format!(
@@ -42,40 +43,39 @@ pub fn run_sets(kind: VehicleKind, run: &Run) -> Result<Vec<String>, String> {
                         run.id
                     ));
                 }
-                sets.push(format!(
-                    "drive.amplitude_deg={}",
-                    format_f64(a[0].to_degrees())
-                ));
+                values.push(("drive.amplitude_deg", a[0].to_degrees()));
             }
             if let Some(o) = run.inputs.get(&InputKind::TailOffset) {
-                let m = o.iter().map(|x| x.abs()).fold(0.0, f64::max);
-                if m > 0.0 {
-                    sets.push(format!(
-                        "drive.max_offset_deg={}",
-                        format_f64(m.to_degrees())
-                    ));
+                if largest(o) > 0.0 {
+                    values.push(("drive.max_offset_deg", largest(o).to_degrees()));
                 }
             }
-            Ok(sets)
         }
         VehicleKind::Propeller => {
             let v = need(InputKind::MotorVoltage, "motor_voltage_v")?;
-            let mut sets = vec![format!(
-                "drive.max_motor_voltage_v={}",
-                format_f64(v.iter().copied().fold(0.0, f64::max).max(1e-6))
-            )];
+            values.push((
+                "drive.max_motor_voltage_v",
+                v.iter().copied().fold(0.0, f64::max).max(1e-6),
+            ));
             if let Some(d) = run.inputs.get(&InputKind::Rudder) {
-                let m = d.iter().map(|x| x.abs()).fold(0.0, f64::max);
-                if m > 0.0 {
-                    sets.push(format!(
-                        "rudder.max_deflection_deg={}",
-                        format_f64(m.to_degrees())
-                    ));
+                if largest(d) > 0.0 {
+                    values.push(("rudder.max_deflection_deg", largest(d).to_degrees()));
                 }
             }
-            Ok(sets)
         }
     }
+    Ok(values)
+}
+
+/// The typed design that gives `spec`'s vehicle a run's drive limits.
+///
+/// # Errors
+/// As [`run_values`]; a key the vehicle does not hold.
+pub fn run_design(spec: &VehicleSpec, run: &Run) -> Result<Vec<Assignment>, String> {
+    run_values(spec.kind(), run)?
+        .into_iter()
+        .map(|(k, x)| Assignment::number(&spec.key_path(k)?, x))
+        .collect()
 }
 
 fn control(kind: VehicleKind, run: &Run) -> impl Fn(f64) -> Input + '_ {
@@ -245,11 +245,9 @@ pub fn synth(
             measured: p.channels.iter().map(|(c, _)| (*c, vec![0.0; n])).collect(),
             inputs: p.inputs.iter().map(|(k, x)| (*k, vec![*x; n])).collect(),
         };
-        let sets = run_sets(truth.kind(), &run)?;
         let cfg = truth
             .spec
-            .parse_sets(&sets)
-            .and_then(|d| truth.spec.build(&d))
+            .build(&run_design(&truth.spec, &run)?)
             .map_err(|e| e.to_string())?;
         let clean = simulate_run(&cfg, &run)?;
         for (c, sd) in &p.channels {

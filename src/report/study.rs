@@ -271,30 +271,6 @@ pub(crate) fn f64_column(df: &DataFrame, name: &str) -> Vec<f64> {
         .unwrap_or_else(|| vec![f64::NAN; df.height()])
 }
 
-/// Field `k` of a stored JSON object as text (empty when missing); used by `report::ident`,
-/// whose summary is still untyped.
-pub(crate) fn jstr(v: &serde_json::Value, k: &str) -> String {
-    match v.get(k) {
-        Some(serde_json::Value::String(s)) => s.clone(),
-        Some(serde_json::Value::Null) | None => String::new(),
-        Some(x) => x.to_string(),
-    }
-}
-
-/// Field `k` of a stored JSON object as a number (NaN when missing).
-pub(crate) fn jnum(v: &serde_json::Value, k: &str) -> f64 {
-    v.get(k)
-        .and_then(serde_json::Value::as_f64)
-        .unwrap_or(f64::NAN)
-}
-
-/// Field `k` of a stored JSON object as a count ("–" when missing).
-pub(crate) fn jcount(v: &serde_json::Value, k: &str) -> String {
-    v.get(k)
-        .and_then(serde_json::Value::as_u64)
-        .map_or_else(|| "–".into(), |x| x.to_string())
-}
-
 /// The table of how the run went: method, seed, budget, counts, times.
 fn run_table(sum: &StudySummary) -> Block {
     let row = |q: &str, v: String| vec![q.to_string(), v];
