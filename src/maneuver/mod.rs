@@ -13,103 +13,27 @@
 //! also give their minimum and maximum (`first_overshoot_deg_min`, `…_max`). A propulsor
 //! without a beat (the propeller) runs once. The trajectory returned is that of phase 0.
 
+mod metrics;
 mod phases;
 pub mod signal;
+mod step;
+mod surge;
 mod turn;
 mod zigzag;
 
+pub use metrics::MetricList;
 pub use phases::execute_delays_s;
-pub use turn::{turning_circle, turning_circle_once};
-pub use zigzag::{zigzag, zigzag_once};
+pub use step::{servo_step, StepMetrics, StepSettings};
+pub use surge::{surge, SurgeMetrics, SurgeSettings};
+pub use turn::{turning_circle, turning_circle_once, TurnMetrics, TurnSettings};
+pub use zigzag::{zigzag, zigzag_once, ZigzagMetrics, ZigzagSettings};
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{positive, ParamError, SimError};
-use crate::math::G_M_S2;
-use crate::model::vehicle::{Input, Vehicle};
-use crate::sim::{simulate, SimSettings, Trajectory};
-use signal::{centred_mean, first_crossing, mean};
-
-/// Servo step test settings (Seed Fig. 3).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct StepSettings {
-    /// Step size (degrees): the sequence is 0 → +A → −A → 0.
-    pub amplitude_deg: f64,
-    /// Hold time of each level (s).
-    pub hold_s: f64,
-}
-
-impl Default for StepSettings {
-    fn default() -> Self {
-        Self {
-            amplitude_deg: 30.0,
-            hold_s: 1.0,
-        }
-    }
-}
-
-/// Forward run settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SurgeSettings {
-    /// Run length from rest (s).
-    pub duration_s: f64,
-    /// Final window over which the steady speed and power are averaged (s; trimmed to whole
-    /// beat periods).
-    pub window_s: f64,
-}
-
-impl Default for SurgeSettings {
-    fn default() -> Self {
-        Self {
-            duration_s: 60.0,
-            window_s: 10.0,
-        }
-    }
-}
-
-/// Turning-circle settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TurnSettings {
-    /// Straight approach at full throttle before the execute (s).
-    pub approach_s: f64,
-    /// Whole run, approach included (s).
-    pub duration_s: f64,
-}
-
-impl Default for TurnSettings {
-    fn default() -> Self {
-        Self {
-            approach_s: 30.0,
-            duration_s: 90.0,
-        }
-    }
-}
-
-/// Zig-zag settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ZigzagSettings {
-    /// Straight approach at full throttle before the first execute (s).
-    pub approach_s: f64,
-    /// Heading change that reverses the steer (degrees; 20 for the 20/20 test, whose steer is
-    /// the vehicle's maximum).
-    pub heading_deg: f64,
-    /// Whole run, approach included (s).
-    pub duration_s: f64,
-}
-
-impl Default for ZigzagSettings {
-    fn default() -> Self {
-        Self {
-            approach_s: 30.0,
-            heading_deg: 20.0,
-            duration_s: 70.0,
-        }
-    }
-}
+use crate::model::vehicle::Vehicle;
+use crate::sim::{SimSettings, Trajectory};
+use signal::centred_mean;
 
 /// All manoeuvre settings (the `[maneuvers]` table of a vehicle file).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -262,7 +186,7 @@ impl ManeuverSettings {
 }
 
 /// Time before the first step of the servo step test (s).
-const STEP_LEAD_S: f64 = 0.1;
+pub(crate) const STEP_LEAD_S: f64 = 0.1;
 
 /// The four manoeuvres.
 #[derive(
@@ -304,50 +228,21 @@ impl Maneuver {
     #[must_use]
     pub fn metric_names(self) -> &'static [&'static str] {
         match self {
-            Maneuver::Step => &[
-                "rise_time_s",
-                "overshoot_pct",
-                "settling_time_s",
-                "peak_speed_deg_s",
-                "itae_s2",
-                "peak_current_a",
-            ],
-            Maneuver::Surge => &[
-                "max_surge_speed_m_s",
-                "steady_surge_speed_m_s",
-                "time_to_90pct_s",
-                "mean_power_w",
-                "cost_of_transport",
-                "steady_drift",
-                "peak_current_a",
-                "steady_current_a",
-                "servo_amplitude_deg",
-            ],
-            Maneuver::Turn => &[
-                "steady_turn_radius_m",
-                "steady_turn_radius_speed_m",
-                "advance_m",
-                "transfer_m",
-                "tactical_diameter_m",
-                "steady_turn_speed_m_s",
-                "steady_yaw_rate_deg_s",
-                "drift_angle_deg",
-            ],
-            Maneuver::Zigzag => &[
-                "first_overshoot_deg",
-                "first_overshoot_pct",
-                "second_overshoot_deg",
-                "second_overshoot_pct",
-                "first_overshoot_deg_min",
-                "first_overshoot_deg_max",
-                "first_overshoot_pct_min",
-                "first_overshoot_pct_max",
-                "second_overshoot_deg_min",
-                "second_overshoot_deg_max",
-                "initial_turning_time_s",
-                "time_to_check_yaw_s",
-                "period_s",
-            ],
+            Maneuver::Step => StepMetrics::NAMES,
+            Maneuver::Surge => SurgeMetrics::NAMES,
+            Maneuver::Turn => TurnMetrics::NAMES,
+            Maneuver::Zigzag => ZigzagMetrics::NAMES,
+        }
+    }
+
+    /// What each metric of [`Maneuver::metric_names`] measures, in the same order.
+    #[must_use]
+    pub fn metric_descriptions(self) -> &'static [&'static str] {
+        match self {
+            Maneuver::Step => StepMetrics::DESCRIPTIONS,
+            Maneuver::Surge => SurgeMetrics::DESCRIPTIONS,
+            Maneuver::Turn => TurnMetrics::DESCRIPTIONS,
+            Maneuver::Zigzag => ZigzagMetrics::DESCRIPTIONS,
         }
     }
 
@@ -360,183 +255,6 @@ impl Maneuver {
             Maneuver::Turn => "turn",
             Maneuver::Zigzag => "zigzag",
         }
-    }
-}
-
-/// Metrics of any manoeuvre as (name with unit, value) pairs, in a fixed order.
-pub type MetricList = Vec<(&'static str, f64)>;
-
-/// Servo step-response metrics (on the 0 → +A step).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepMetrics {
-    /// 10–90 % rise time (s).
-    pub rise_time_s: f64,
-    /// Overshoot beyond the step, in % of the step.
-    pub overshoot_pct: f64,
-    /// Time to stay within ±2 % of the step (s).
-    pub settling_time_s: f64,
-    /// Peak output speed during the run (°/s).
-    pub peak_speed_deg_s: f64,
-    /// Integral of time-weighted absolute error over the first hold, ∫ (t − t₀) |e| / A dt
-    /// with the error normalised by the step (s²): the classic ITAE tuning criterion.
-    pub itae_s2: f64,
-    /// Largest servo-motor current, sampled at the fast step (A).
-    pub peak_current_a: f64,
-}
-
-impl StepMetrics {
-    /// Named values.
-    #[must_use]
-    pub fn list(&self) -> MetricList {
-        vec![
-            ("rise_time_s", self.rise_time_s),
-            ("overshoot_pct", self.overshoot_pct),
-            ("settling_time_s", self.settling_time_s),
-            ("peak_speed_deg_s", self.peak_speed_deg_s),
-            ("itae_s2", self.itae_s2),
-            ("peak_current_a", self.peak_current_a),
-        ]
-    }
-}
-
-/// Forward-run metrics.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SurgeMetrics {
-    /// Largest instantaneous surge speed (m/s).
-    pub max_surge_speed_m_s: f64,
-    /// Cycle-averaged surge speed over the final window (m/s).
-    pub steady_surge_speed_m_s: f64,
-    /// Time for the cycle-averaged speed to reach 90 % of the steady speed (s).
-    pub time_to_90pct_s: f64,
-    /// Mean electrical power over the final window (W).
-    pub mean_power_w: f64,
-    /// Cost of transport P / (m g U) (–).
-    pub cost_of_transport: f64,
-    /// Relative change of the cycle-averaged speed between the last two windows (–): a check
-    /// that the run was long enough.
-    pub steady_drift: f64,
-    /// Largest main-motor current, sampled at the vehicle step (A): the start-up transient.
-    /// A transient shorter than the step is missed, so it is not step-converged (it changes by
-    /// tens of % when the step is halved); compare `steady_current_a` with motor ratings.
-    pub peak_current_a: f64,
-    /// Mean |current| of the main motor over the final window (A): compare with a motor's
-    /// continuous rating.
-    pub steady_current_a: f64,
-    /// Largest |servo angle| over the final window (°): the tail-beat amplitude the servo
-    /// actually reaches (≈ 0 for the propeller vehicle's rudder servo).
-    pub servo_amplitude_deg: f64,
-}
-
-impl SurgeMetrics {
-    /// Named values.
-    #[must_use]
-    pub fn list(&self) -> MetricList {
-        vec![
-            ("max_surge_speed_m_s", self.max_surge_speed_m_s),
-            ("steady_surge_speed_m_s", self.steady_surge_speed_m_s),
-            ("time_to_90pct_s", self.time_to_90pct_s),
-            ("mean_power_w", self.mean_power_w),
-            ("cost_of_transport", self.cost_of_transport),
-            ("steady_drift", self.steady_drift),
-            ("peak_current_a", self.peak_current_a),
-            ("steady_current_a", self.steady_current_a),
-            ("servo_amplitude_deg", self.servo_amplitude_deg),
-        ]
-    }
-}
-
-/// Turning-circle metrics (IMO MSC.137(76) definitions; docs/model.md §8.1).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TurnMetrics {
-    /// Steady turning radius from the circle fit to the CO track over the last revolution (m).
-    pub steady_turn_radius_m: f64,
-    /// Steady turning radius Ū/|r̄| over the same revolution (m).
-    pub steady_turn_radius_speed_m: f64,
-    /// Advance at 90° heading change (m).
-    pub advance_m: f64,
-    /// Transfer at 90° heading change (m).
-    pub transfer_m: f64,
-    /// Tactical diameter: transfer at 180° heading change (m).
-    pub tactical_diameter_m: f64,
-    /// Steady speed in the turn (m/s).
-    pub steady_turn_speed_m_s: f64,
-    /// Steady yaw rate (°/s).
-    pub steady_yaw_rate_deg_s: f64,
-    /// Mean drift angle atan2(v, u) in the steady turn (°).
-    pub drift_angle_deg: f64,
-}
-
-impl TurnMetrics {
-    /// Named values.
-    #[must_use]
-    pub fn list(&self) -> MetricList {
-        vec![
-            ("steady_turn_radius_m", self.steady_turn_radius_m),
-            (
-                "steady_turn_radius_speed_m",
-                self.steady_turn_radius_speed_m,
-            ),
-            ("advance_m", self.advance_m),
-            ("transfer_m", self.transfer_m),
-            ("tactical_diameter_m", self.tactical_diameter_m),
-            ("steady_turn_speed_m_s", self.steady_turn_speed_m_s),
-            ("steady_yaw_rate_deg_s", self.steady_yaw_rate_deg_s),
-            ("drift_angle_deg", self.drift_angle_deg),
-        ]
-    }
-}
-
-/// Zig-zag metrics (IMO MSC.137(76); docs/model.md §8.2), each the mean over the execute
-/// phases, with the overshoots' range over the phases.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ZigzagMetrics {
-    /// First overshoot angle (°).
-    pub first_overshoot_deg: f64,
-    /// First overshoot, 100 × angle / switch heading (%).
-    pub first_overshoot_pct: f64,
-    /// Second overshoot angle (°).
-    pub second_overshoot_deg: f64,
-    /// Second overshoot (%).
-    pub second_overshoot_pct: f64,
-    /// Smallest first overshoot over the execute phases (°).
-    pub first_overshoot_deg_min: f64,
-    /// Largest first overshoot over the execute phases (°).
-    pub first_overshoot_deg_max: f64,
-    /// Smallest first overshoot over the execute phases (%).
-    pub first_overshoot_pct_min: f64,
-    /// Largest first overshoot over the execute phases (%).
-    pub first_overshoot_pct_max: f64,
-    /// Smallest second overshoot over the execute phases (°).
-    pub second_overshoot_deg_min: f64,
-    /// Largest second overshoot over the execute phases (°).
-    pub second_overshoot_deg_max: f64,
-    /// First execute to the first switch heading (s).
-    pub initial_turning_time_s: f64,
-    /// Second execute to the first heading peak (s).
-    pub time_to_check_yaw_s: f64,
-    /// First to third execute (s).
-    pub period_s: f64,
-}
-
-impl ZigzagMetrics {
-    /// Named values.
-    #[must_use]
-    pub fn list(&self) -> MetricList {
-        vec![
-            ("first_overshoot_deg", self.first_overshoot_deg),
-            ("first_overshoot_pct", self.first_overshoot_pct),
-            ("second_overshoot_deg", self.second_overshoot_deg),
-            ("second_overshoot_pct", self.second_overshoot_pct),
-            ("first_overshoot_deg_min", self.first_overshoot_deg_min),
-            ("first_overshoot_deg_max", self.first_overshoot_deg_max),
-            ("first_overshoot_pct_min", self.first_overshoot_pct_min),
-            ("first_overshoot_pct_max", self.first_overshoot_pct_max),
-            ("second_overshoot_deg_min", self.second_overshoot_deg_min),
-            ("second_overshoot_deg_max", self.second_overshoot_deg_max),
-            ("initial_turning_time_s", self.initial_turning_time_s),
-            ("time_to_check_yaw_s", self.time_to_check_yaw_s),
-            ("period_s", self.period_s),
-        ]
     }
 }
 
@@ -567,7 +285,7 @@ impl Metrics {
 }
 
 /// Largest |current| in a record (A).
-fn peak_current(traj: &Trajectory) -> f64 {
+pub(crate) fn peak_current(traj: &Trajectory) -> f64 {
     traj.channels
         .iter()
         .map(|c| c.current_a.abs())
@@ -630,144 +348,6 @@ pub fn run<V: Vehicle>(
             (Metrics::Zigzag(a), t)
         }
     })
-}
-
-/// Servo step response (Seed Fig. 3): 0 → +A → −A → 0, each held `hold_s`, vehicle free and
-/// not propelled. The servo is recorded at the fast step (the vehicle loop runs at the fast
-/// step too, so the record resolves the ≈ 0.1 s rise).
-///
-/// # Errors
-/// A diverging simulation.
-pub fn servo_step<V: Vehicle>(
-    v: &V,
-    sim: &SimSettings,
-    s: &StepSettings,
-) -> Result<(StepMetrics, Trajectory), SimError> {
-    let fine = SimSettings {
-        dt_vehicle_s: sim.dt_fast_s,
-        ..*sim
-    };
-    let a = s.amplitude_deg.to_radians();
-    let t0 = STEP_LEAD_S;
-    let hold = s.hold_s;
-    let traj = simulate(v, &fine, t0 + 3.0 * hold, |t, _, _| {
-        let level = if t < t0 {
-            0.0
-        } else if t < t0 + hold {
-            a
-        } else if t < t0 + 2.0 * hold {
-            -a
-        } else {
-            0.0
-        };
-        Input {
-            throttle: 0.0,
-            steer: 0.0,
-            servo_rad: Some(level),
-            switch: None,
-        }
-    })?;
-    let ang: Vec<f64> = traj.channels.iter().map(|c| c.servo_rad).collect();
-    let i0 = traj.t_s.partition_point(|&t| t < t0);
-    let i1 = traj.t_s.partition_point(|&t| t < t0 + hold);
-    let t = &traj.t_s;
-    let r10 = first_crossing(t, &ang, 0.1 * a, i0, true).unwrap_or(f64::NAN);
-    let r90 = first_crossing(t, &ang, 0.9 * a, i0, true).unwrap_or(f64::NAN);
-    let peak = ang[i0..i1].iter().copied().fold(f64::MIN, f64::max);
-    let band = 0.02 * a;
-    // Settling: the last exit from the ±2 % band, interpolated between samples.
-    let last_out = (i0..i1)
-        .rev()
-        .find(|&i| (ang[i] - a).abs() > band)
-        .unwrap_or(i0);
-    let settle_t = if last_out + 1 < i1 {
-        let (e0, e1) = (
-            (ang[last_out] - a).abs() - band,
-            (ang[last_out + 1] - a).abs() - band,
-        );
-        t[last_out] + e0 / (e0 - e1) * (t[last_out + 1] - t[last_out])
-    } else {
-        t[last_out]
-    };
-    let peak_speed = traj
-        .channels
-        .windows(2)
-        .zip(t.windows(2))
-        .map(|(c, tt)| ((c[1].servo_rad - c[0].servo_rad) / (tt[1] - tt[0])).abs())
-        .fold(0.0, f64::max);
-    let itae = (i0..i1.saturating_sub(1))
-        .map(|i| {
-            let f = |j: usize| (t[j] - t0) * (ang[j] - a).abs() / a.abs();
-            0.5 * (f(i) + f(i + 1)) * (t[i + 1] - t[i])
-        })
-        .sum();
-    Ok((
-        StepMetrics {
-            rise_time_s: r90 - r10,
-            overshoot_pct: 100.0 * ((peak - a) / a).max(0.0),
-            settling_time_s: settle_t - t0,
-            peak_speed_deg_s: peak_speed.to_degrees(),
-            itae_s2: itae,
-            peak_current_a: peak_current(&traj),
-        },
-        traj,
-    ))
-}
-
-/// Forward run at maximum input from rest (Seed Fig. 8).
-///
-/// # Errors
-/// A diverging simulation.
-pub fn surge<V: Vehicle>(
-    v: &V,
-    sim: &SimSettings,
-    s: &SurgeSettings,
-) -> Result<(SurgeMetrics, Trajectory), SimError> {
-    let traj = simulate(v, sim, s.duration_s, |_, _, _| Input {
-        throttle: 1.0,
-        steer: 0.0,
-        servo_rad: None,
-        switch: None,
-    })?;
-    let w = period_samples(v, sim);
-    let u: Vec<f64> = traj.nu.iter().map(|n| n[0]).collect();
-    let u_avg = centred_mean(&u, w);
-    let n = u.len();
-    // Whole periods in the window, ending at the last sample.
-    let win = ((s.window_s / sim.dt_vehicle_s).round() as usize / w).max(1) * w;
-    if 2 * win >= n {
-        return Err(too_short(
-            "maneuvers.surge.duration_s",
-            s.duration_s,
-            "must exceed twice maneuvers.surge.window_s",
-        ));
-    }
-    let steady = mean(&u[n - win..]);
-    let previous = mean(&u[n - 2 * win..n - win]);
-    let power = mean(&traj.power_w[n - win..]);
-    let t90 = first_crossing(&traj.t_s, &u_avg, 0.9 * steady, 0, true).unwrap_or(f64::NAN);
-    Ok((
-        SurgeMetrics {
-            max_surge_speed_m_s: u.iter().copied().fold(f64::MIN, f64::max),
-            steady_surge_speed_m_s: steady,
-            time_to_90pct_s: t90,
-            mean_power_w: power,
-            cost_of_transport: power / (v.mass_kg() * G_M_S2 * steady),
-            steady_drift: (steady - previous) / steady,
-            peak_current_a: peak_current(&traj),
-            steady_current_a: traj.channels[n - win..]
-                .iter()
-                .map(|c| c.current_a.abs())
-                .sum::<f64>()
-                / win as f64,
-            servo_amplitude_deg: traj.channels[n - win..]
-                .iter()
-                .map(|c| c.servo_rad.abs())
-                .fold(0.0, f64::max)
-                .to_degrees(),
-        },
-        traj,
-    ))
 }
 
 /// Cycle-averaged heading relative to its value at `i_exec` (rad).

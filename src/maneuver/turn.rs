@@ -1,11 +1,54 @@
 //! The turning circle (Seed Fig. 9; IMO MSC.137(76); docs/model.md §8.1).
 
+use super::metrics::define_metrics;
 use super::phases::{execute_delays_s, mean_by, over_phases};
 use super::signal::{centred_mean, first_crossing, kasa_circle_fit, mean, sample_at};
-use super::{heading_change, period_samples, too_short, TurnMetrics, TurnSettings};
+use super::{heading_change, period_samples, too_short};
 use crate::error::SimError;
 use crate::model::vehicle::{Input, Vehicle};
 use crate::sim::{simulate, SimSettings, Trajectory};
+use serde::{Deserialize, Serialize};
+
+/// Turning-circle settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TurnSettings {
+    /// Straight approach at full throttle before the execute (s).
+    pub approach_s: f64,
+    /// Whole run, approach included (s).
+    pub duration_s: f64,
+}
+
+impl Default for TurnSettings {
+    fn default() -> Self {
+        Self {
+            approach_s: 30.0,
+            duration_s: 90.0,
+        }
+    }
+}
+
+define_metrics! {
+/// Turning-circle metrics (IMO MSC.137(76) definitions; docs/model.md §8.1).
+pub struct TurnMetrics {
+    /// Steady turning radius from the circle fit to the CO track over the last revolution (m).
+    pub steady_turn_radius_m: f64,
+    /// Steady turning radius Ū/|r̄| over the same revolution (m).
+    pub steady_turn_radius_speed_m: f64,
+    /// Advance at 90° heading change (m).
+    pub advance_m: f64,
+    /// Transfer at 90° heading change (m).
+    pub transfer_m: f64,
+    /// Tactical diameter: transfer at 180° heading change (m).
+    pub tactical_diameter_m: f64,
+    /// Steady speed in the turn (m/s).
+    pub steady_turn_speed_m_s: f64,
+    /// Steady yaw rate (°/s).
+    pub steady_yaw_rate_deg_s: f64,
+    /// Mean drift angle atan2(v, u) in the steady turn (°).
+    pub drift_angle_deg: f64,
+}
+}
 
 /// Turning circle at maximum steer after a straight approach (Seed Fig. 9; IMO MSC.137(76)),
 /// each metric the mean over `phases` execute phases of the tail beat (module docs).

@@ -1,10 +1,68 @@
 //! The 20/20 zig-zag (Seed Fig. 10; IMO MSC.137(76); MSS `zigzag.m`; docs/model.md §8.2).
 
+use super::metrics::define_metrics;
 use super::phases::{execute_delays_s, mean_by, over_phases, range_by};
-use super::{heading_change, period_samples, too_short, ZigzagMetrics, ZigzagSettings};
+use super::{heading_change, period_samples, too_short};
 use crate::error::SimError;
 use crate::model::vehicle::{Input, Vehicle};
 use crate::sim::{simulate, SimSettings, Trajectory};
+use serde::{Deserialize, Serialize};
+
+/// Zig-zag settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ZigzagSettings {
+    /// Straight approach at full throttle before the first execute (s).
+    pub approach_s: f64,
+    /// Heading change that reverses the steer (degrees; 20 for the 20/20 test, whose steer is
+    /// the vehicle's maximum).
+    pub heading_deg: f64,
+    /// Whole run, approach included (s).
+    pub duration_s: f64,
+}
+
+impl Default for ZigzagSettings {
+    fn default() -> Self {
+        Self {
+            approach_s: 30.0,
+            heading_deg: 20.0,
+            duration_s: 70.0,
+        }
+    }
+}
+
+define_metrics! {
+/// Zig-zag metrics (IMO MSC.137(76); docs/model.md §8.2), each the mean over the execute
+/// phases, with the overshoots' range over the phases.
+pub struct ZigzagMetrics {
+    /// First overshoot angle (°).
+    pub first_overshoot_deg: f64,
+    /// First overshoot, 100 × angle / switch heading (%).
+    pub first_overshoot_pct: f64,
+    /// Second overshoot angle (°).
+    pub second_overshoot_deg: f64,
+    /// Second overshoot (%).
+    pub second_overshoot_pct: f64,
+    /// Smallest first overshoot over the execute phases (°).
+    pub first_overshoot_deg_min: f64,
+    /// Largest first overshoot over the execute phases (°).
+    pub first_overshoot_deg_max: f64,
+    /// Smallest first overshoot over the execute phases (%).
+    pub first_overshoot_pct_min: f64,
+    /// Largest first overshoot over the execute phases (%).
+    pub first_overshoot_pct_max: f64,
+    /// Smallest second overshoot over the execute phases (°).
+    pub second_overshoot_deg_min: f64,
+    /// Largest second overshoot over the execute phases (°).
+    pub second_overshoot_deg_max: f64,
+    /// First execute to the first switch heading (s).
+    pub initial_turning_time_s: f64,
+    /// Second execute to the first heading peak (s).
+    pub time_to_check_yaw_s: f64,
+    /// First to third execute (s).
+    pub period_s: f64,
+}
+}
 
 /// 20/20 zig-zag (Seed Fig. 10; IMO MSC.137(76); MSS `zigzag.m`): full steer to starboard;
 /// when the causal cycle-averaged heading change reaches +ψ_s the steer reverses, at −ψ_s it
