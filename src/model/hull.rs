@@ -39,7 +39,8 @@ pub enum AddedMassCoriolis {
     MssReduced,
 }
 
-/// Water properties.
+/// The water the vehicle swims in (the `[environment]` table): its density ρ sets the
+/// hull's displaced mass, added mass, cross-flow drag and body lift when the hull is built.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Environment {

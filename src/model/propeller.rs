@@ -84,9 +84,9 @@ pub enum PropellerTable {
     OpenWater {
         /// Advance ratios J, increasing.
         j: Vec<f64>,
-        /// Thrust coefficients.
+        /// Thrust coefficient K_T (–) at each advance ratio of `j`.
         kt: Vec<f64>,
-        /// Torque coefficients.
+        /// Torque coefficient K_Q (–) at each advance ratio of `j`.
         kq: Vec<f64>,
     },
     /// Measured thrust and torque against shaft speed.

@@ -81,21 +81,24 @@ pub struct PropellerDrive {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PropellerVehicleParams {
-    /// Water.
+    /// The water: its density ρ enters the hull's displaced mass, added mass and drag
+    /// (docs/model.md §0).
     pub environment: Environment,
-    /// Hull.
+    /// Hull geometry, masses and hydrodynamic coefficients shared with the tendon vehicle
+    /// (docs/model.md §1.3).
     pub hull: HullParams,
     /// Propulsion motor (RE540/1; RS-540 proxy).
     pub motor: DcMotorParams,
-    /// Gearbox and propeller.
+    /// Gearbox, propeller and hull-interaction constants (docs/model.md §5.2–5.3).
     pub propulsion: PropulsionParams,
-    /// Rudder.
+    /// The rudder aft of the propeller, in the slipstream (docs/model.md §5.4).
     pub rudder: RudderParams,
-    /// Fixed stabiliser fins.
+    /// The fixed cruciform fins at the stern that keep the vehicle stable in yaw and pitch
+    /// (area 0 for none).
     pub stabiliser: StabiliserParams,
     /// Rudder servo (HS-311).
     pub rudder_servo: ServoParams,
-    /// Input limit.
+    /// Motor voltage at full throttle: the "maximum input" the manoeuvres scale.
     pub drive: PropellerDrive,
     /// The vehicle's own parts inside the hull's mass budget (motor, gearbox, rudder servo).
     #[serde(default)]
@@ -107,11 +110,12 @@ pub struct PropellerVehicleParams {
 pub struct PropellerVehicle {
     /// Parameters as loaded.
     pub p: PropellerVehicleParams,
-    /// Hull.
+    /// The built hull (mass, added mass, damping, restoring), with no appendage strips.
     pub hull: Hull,
-    /// Propeller characteristic.
+    /// The propeller's open-water curves or measured thrust/torque table, shared by all designs.
     pub table: std::sync::Arc<PropellerTable>,
-    /// Rudder servo.
+    /// The built rudder servo (HS-311); its output angle is the rudder angle, positive when it
+    /// turns the nose to starboard (docs/model.md §0).
     pub rudder_servo: Servo,
     inertia_motor_kg_m2: f64,
     max_rudder_rad: f64,
@@ -127,7 +131,7 @@ pub struct PropellerFast {
     pub motor_speed_rad_s: f64,
     /// Motor current at the end of the last sub-step (A).
     pub current_a: f64,
-    /// Rudder servo.
+    /// State of the rudder servo; its output angle is the rudder angle (rad).
     pub rudder: ServoState,
 }
 

@@ -160,7 +160,7 @@ pub fn lift_coefficient(
 /// 0.1 m radius and a 70° drift angle under 20° rudder), yet the Seed reports a 1.33 m turn.
 /// Nor, with the pitch Munk moment and a CG only centimetres below the CB, is it stable in
 /// pitch. Fixed cruciform fins are the usual answer on small AUVs; their size is an estimate
-/// [E] (README, model limitations). Same lift model as the rudder, in the free stream.
+/// \[E\] (README, model limitations). Same lift model as the rudder, in the free stream.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StabiliserParams {

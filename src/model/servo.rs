@@ -68,7 +68,7 @@ pub struct ServoParams {
     pub load_inertia_kg_m2: f64,
     /// Mechanical travel: commands are clipped to ±this (degrees, converted on load).
     pub travel_limit_deg: f64,
-    /// Position-loop gains.
+    /// PID gains of the position loop on the output-shaft angle error.
     pub pid: PidGains,
     /// Treatment of the electrical equation.
     #[serde(default)]

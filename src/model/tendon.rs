@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{positive, ParamError};
 
-/// Tendon-drive geometry.
+/// Tendon-drive geometry: the servo arm that pulls the two tendons (docs/model.md §2.2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TendonParams {

@@ -55,19 +55,22 @@ pub struct TendonDrive {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TendonVehicleParams {
-    /// Water.
+    /// The water: its density ρ enters the hull's displaced mass, added mass and drag
+    /// (docs/model.md §0).
     pub environment: Environment,
-    /// Hull.
+    /// Hull geometry, masses and hydrodynamic coefficients shared with the propeller vehicle.
     pub hull: HullParams,
     /// Tail servo (HS-5645MG).
     pub servo: ServoParams,
-    /// Tendon geometry.
+    /// Servo-arm radius and tendon offset that turn the arm angle into the tail bend
+    /// (docs/model.md §2.2).
     pub tendon: TendonParams,
     /// Tail and fin geometry.
     pub tail: TailParams,
     /// Thrust and fin drag.
     pub thrust: FinThrustParams,
-    /// Input limits.
+    /// Tail-beat frequency, amplitude and steering offset at full input (the Seed's "maximum
+    /// input").
     pub drive: TendonDrive,
     /// The vehicle's own parts inside the hull's mass budget (servo, tail links and fin).
     #[serde(default)]
@@ -81,7 +84,7 @@ pub struct TendonVehicle {
     pub p: TendonVehicleParams,
     /// Hull with the tail's added mass and cross-flow strips.
     pub hull: Hull,
-    /// Tail servo.
+    /// The built tail servo (HS-5645MG) that drives the tendons.
     pub servo: Servo,
     /// Body x of joint 1 (m): the stern of the hull.
     pub root_x_m: f64,
@@ -216,7 +219,7 @@ impl TendonVehicleParams {
 pub struct TailState {
     /// cos φ of the servo arm.
     pub cos_arm: f64,
-    /// Trailing-edge kinematics.
+    /// Trailing-edge position, angle and velocities in body axes, relative to the hull.
     pub tip: tail::TipKinematics,
 }
 

@@ -86,7 +86,7 @@ pub struct Channels {
 pub trait Vehicle: Sync {
     /// Actuator state of the fast loop.
     type Fast: Copy + Default;
-    /// The hull.
+    /// The built hull whose 6-DOF equation of motion the slow loop integrates.
     fn hull(&self) -> &Hull;
     /// One fast sub-step from time `t_s`, with ν held.
     fn fast_step(&self, x: &mut Self::Fast, input: &Input, t_s: f64, nu: &Nu, dt_s: f64)
