@@ -13,16 +13,16 @@ use crate::error::SimError;
 pub enum EvalFailure {
     /// The design does not make a valid vehicle (a value the model refuses).
     InvalidDesign {
-        /// Vehicle label.
+        /// Label of the vehicle in a study of several; empty in a single-vehicle study.
         vehicle: String,
         /// The model's reason, naming the key and value.
         message: String,
     },
     /// The simulated state stopped being finite.
     Diverged {
-        /// Vehicle label.
+        /// Label of the vehicle in a study of several; empty in a single-vehicle study.
         vehicle: String,
-        /// Manoeuvre.
+        /// Name of the manoeuvre whose simulation diverged (`step`, `surge`, `turn`, `zigzag`).
         maneuver: String,
         /// Simulation time of the first non-finite state (s).
         t_s: f64,
@@ -33,9 +33,9 @@ pub enum EvalFailure {
     },
     /// The evaluation passed the study's wall-clock limit per evaluation.
     TimeLimit {
-        /// Vehicle label.
+        /// Label of the vehicle in a study of several; empty in a single-vehicle study.
         vehicle: String,
-        /// Manoeuvre.
+        /// Name of the manoeuvre still running at the limit (`step`, `surge`, `turn`, `zigzag`).
         maneuver: String,
         /// Simulation time reached (s).
         t_s: f64,
@@ -45,11 +45,11 @@ pub enum EvalFailure {
     /// The manoeuvre ran but cannot give its metrics for this design (a turn that did not
     /// complete its circles, a zig-zag that never reached its switching heading).
     ManeuverFailed {
-        /// Vehicle label.
+        /// Label of the vehicle in a study of several; empty in a single-vehicle study.
         vehicle: String,
-        /// Manoeuvre.
+        /// Name of the manoeuvre that gave no metrics (`step`, `surge`, `turn`, `zigzag`).
         maneuver: String,
-        /// Why.
+        /// Why the manoeuvre's metrics are undefined for this design, for the user to read.
         message: String,
     },
     /// A metric an objective or constraint needs is not a finite number.
@@ -62,7 +62,7 @@ pub enum EvalFailure {
     /// Any other failure of a problem that is not a vehicle simulation (analytic test
     /// functions, an identification's start cost).
     Other {
-        /// Why.
+        /// What failed, for the user to read.
         message: String,
     },
 }
@@ -115,7 +115,7 @@ impl EvalFailure {
         }
     }
 
-    /// Its class.
+    /// The failure's class, by which the study's `on_failure` policy is looked up.
     #[must_use]
     pub fn class(&self) -> FailureClass {
         match self {
@@ -201,10 +201,10 @@ pub enum FailurePolicy {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct FailurePolicies {
-    /// An invalid design.
+    /// Policy for [`EvalFailure::InvalidDesign`] (default `worst`).
     #[serde(default)]
     pub invalid_design: FailurePolicy,
-    /// A diverging simulation.
+    /// Policy for [`EvalFailure::Diverged`] (default `worst`).
     #[serde(default)]
     pub diverged: FailurePolicy,
     /// The wall-clock limit per evaluation.
@@ -216,7 +216,7 @@ pub struct FailurePolicies {
     /// A metric an objective or constraint needs is undefined.
     #[serde(default)]
     pub metric_undefined: FailurePolicy,
-    /// Any other failure.
+    /// Policy for [`EvalFailure::Other`] (default `worst`).
     #[serde(default)]
     pub other: FailurePolicy,
 }

@@ -20,7 +20,7 @@ use crate::optim::Point;
 /// The first line: identifies the study the journal belongs to.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Header {
-    /// Format version.
+    /// Journal format version ([`FORMAT`]); resume refuses a journal of another version.
     pub robosalmon_journal: u32,
     /// Fingerprint of the resolved study and model version.
     pub fingerprint: String,
@@ -29,23 +29,24 @@ pub struct Header {
 /// One journal line.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct JournalEntry {
-    /// Evaluation index.
+    /// Position of the evaluation in the study (0-based), as in [`Record::index`].
     #[serde(rename = "i")]
     pub index: usize,
-    /// Design key.
+    /// The design's key (bit patterns of its values), matched against the point asked on resume.
     pub key: DesignKey,
-    /// Continuous genes.
+    /// Continuous genes of the point, each in [0, 1].
     #[serde(rename = "u")]
     pub unit: Vec<f64>,
-    /// Categorical levels.
+    /// Level index of each categorical gene of the point.
     #[serde(rename = "l")]
     pub level: Vec<usize>,
-    /// Evaluated successfully.
+    /// True when the evaluation succeeded; false when `failure` says why not.
     pub ok: bool,
     /// Why it failed, tagged by class (`{"class": "diverged", …}`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<EvalFailure>,
-    /// Cache source.
+    /// Index of the earlier evaluation this one was answered from (cache hit); absent when
+    /// simulated.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from: Option<usize>,
     /// Metrics (`null` for NaN or ±∞).
@@ -102,7 +103,7 @@ impl JournalEntry {
         self.metrics.iter().map(|m| m.unwrap_or(f64::NAN)).collect()
     }
 
-    /// The point.
+    /// The point that was evaluated, rebuilt from the stored genes and levels.
     #[must_use]
     pub fn point(&self) -> Point {
         Point {

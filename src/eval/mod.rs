@@ -116,7 +116,7 @@ pub trait Farm {
 pub struct Objective {
     /// Target value (calibration to reported results).
     pub target: Option<f64>,
-    /// Metric key.
+    /// Name of the metric the objective acts on (e.g. a manoeuvre metric key).
     pub metric: String,
     /// Index into the problem's metrics.
     pub index: usize,
@@ -124,20 +124,21 @@ pub struct Objective {
     pub sign: f64,
     /// Weight in the weighted sum (single-objective methods).
     pub weight: f64,
-    /// Typical magnitude.
+    /// Typical magnitude of the metric, in its units: it divides the metric (or its distance to
+    /// the target) so that objectives of different units can be summed.
     pub scale: f64,
 }
 
 /// Upper bound of a constraint.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Bound {
-    /// A number.
+    /// The same upper bound, in the metric's units, for every design.
     Fixed(f64),
     /// One value per level of categorical gene `gene` (a catalogue column).
     PerLevel {
-        /// Categorical gene index.
+        /// Index of the categorical gene whose level selects the bound.
         gene: usize,
-        /// Bound per level.
+        /// The upper bound for each level of that gene, in the metric's units.
         values: Vec<f64>,
     },
     /// The value of another metric (index into the problem's metrics): an ordering between two
@@ -148,24 +149,24 @@ pub enum Bound {
 /// `min ≤ metric ≤ max`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Constraint {
-    /// Metric key.
+    /// Name of the constrained metric.
     pub metric: String,
     /// Index into the problem's metrics.
     pub index: usize,
-    /// Lower bound.
+    /// Lower bound on the metric, in its units; `None` for no lower bound.
     pub min: Option<f64>,
-    /// Upper bound.
+    /// Upper bound on the metric; `None` for no upper bound.
     pub max: Option<Bound>,
-    /// Violation unit.
+    /// Divides the distance outside the bounds, so a violation of 1 is one `scale` beyond them.
     pub scale: f64,
 }
 
 /// Turns metrics into an [`Outcome`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scoring {
-    /// Objectives.
+    /// The objectives, combined into one weighted sum unless `multi_objective` is set.
     pub objectives: Vec<Objective>,
-    /// Constraints.
+    /// The constraints; their scaled violations are summed and penalised.
     pub constraints: Vec<Constraint>,
     /// Failure policy of each class of failure.
     pub policy: FailurePolicies,
@@ -181,7 +182,7 @@ pub struct Scoring {
 /// Result status of one evaluation.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Status {
-    /// Evaluated.
+    /// The evaluation succeeded and its metrics were scored.
     Ok,
     /// Failed, with the reason.
     Failed(EvalFailure),
@@ -301,11 +302,11 @@ pub struct Record {
     pub index: usize,
     /// Batch it was asked in.
     pub batch: usize,
-    /// Design key.
+    /// The design's key (bit patterns of its values), used for cache hits and resume.
     pub key: DesignKey,
-    /// The point.
+    /// The point the optimiser asked for.
     pub point: Point,
-    /// Status.
+    /// Whether the evaluation succeeded, or its failure with the reason.
     pub status: Status,
     /// Index of the evaluation this one was answered from (cache hit).
     pub cached_from: Option<usize>,
@@ -321,15 +322,16 @@ pub struct Record {
     pub replayed: bool,
 }
 
-/// Evaluator errors.
+/// Errors that stop the evaluator: an abort under the failure policy, or a journal,
+/// thread-pool or transport failure.
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
     /// `on_failure = "abort"` and an evaluation failed.
     #[error("evaluation {index} failed and on_failure = \"abort\": {reason}")]
     Aborted {
-        /// Evaluation index.
+        /// Position of the failed evaluation in the study (0-based).
         index: usize,
-        /// Why.
+        /// The failure that triggered the abort, as printed.
         reason: String,
     },
     /// The journal could not be written, or does not match the study.
@@ -337,7 +339,8 @@ pub enum EvalError {
     Journal(String),
 }
 
-/// Counters.
+/// How the evaluations of a study so far were answered: simulated, from the cache or from the
+/// journal, and how many failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Counts {
     /// Simulated in this run.
@@ -350,7 +353,7 @@ pub struct Counts {
     pub failed: usize,
 }
 
-/// The evaluator.
+/// The parallel, cached, journalled evaluator of a [`Problem`] (see the module docs).
 pub struct Evaluator<'p, P: Problem> {
     problem: &'p P,
     scoring: Scoring,
@@ -421,7 +424,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
         &self.records
     }
 
-    /// Counters.
+    /// How the evaluations so far were answered and how many failed.
     #[must_use]
     pub fn counts(&self) -> Counts {
         self.counts

@@ -111,7 +111,7 @@ impl Cluster {
         }))
     }
 
-    /// This rank.
+    /// This process's rank in the MPI job (0 is the coordinator).
     #[must_use]
     pub fn rank(&self) -> usize {
         usize::try_from(self.world.rank()).unwrap_or(0)

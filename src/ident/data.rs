@@ -34,7 +34,7 @@ pub enum Channel {
 }
 
 impl Channel {
-    /// All channels.
+    /// Every channel, in the order of the enum (u, x, y, ψ, r, servo angle).
     pub const ALL: [Channel; 6] = [
         Channel::U,
         Channel::X,
@@ -163,7 +163,8 @@ pub struct Run {
     pub source: PathBuf,
     /// Sample times (s), strictly increasing.
     pub t_s: Vec<f64>,
-    /// Measured channels.
+    /// The measured values of each channel the file gives, one per sample of `t_s`, in SI
+    /// (m, m/s, rad, rad/s).
     pub measured: BTreeMap<Channel, Vec<f64>>,
     /// Inputs per sample.
     pub inputs: BTreeMap<InputKind, Vec<f64>>,
@@ -184,7 +185,7 @@ impl Run {
     }
 }
 
-/// Loaded runs.
+/// The runs of one or more tank-test files, loaded and converted to SI.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Dataset {
     /// Runs in file order.

@@ -68,17 +68,17 @@ impl crate::eval::Problem for StartCost<'_> {
 /// A finished fit.
 #[derive(Debug, Clone)]
 pub struct FitResult {
-    /// The best fit.
+    /// The lowest-cost Levenberg–Marquardt run over the refined starts.
     pub best: LmResult,
-    /// Its uncertainty.
+    /// Covariance, standard errors, 95 % intervals and correlations of the best fit.
     pub uncertainty: Uncertainty,
     /// Warnings about identifiability.
     pub warnings: Vec<String>,
     /// Cost of each start (initial first), before refinement.
     pub start_costs: Vec<f64>,
-    /// Profiles.
+    /// Profile-likelihood curves of the parameters the study asked to profile (empty if none).
     pub profiles: Vec<Profile>,
-    /// Total residual evaluations.
+    /// Residual evaluations in all: the starts, their refinement and any profiles.
     pub evaluations: usize,
     /// Wall time (s).
     pub wall_s: f64,

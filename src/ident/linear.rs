@@ -32,7 +32,7 @@ use clarabel::solver::{
 
 use super::data::{Channel, InputKind, Run};
 
-/// The estimate.
+/// The linear first estimate of the surge coefficients, conditional on the surge mass.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurgeEstimate {
     /// Surge mass m + m_a the estimate is conditional on (kg).

@@ -15,13 +15,13 @@ pub type ResidualFn<'a> = dyn Fn(&[f64]) -> Result<Vec<f64>, String> + Sync + 'a
 /// Result of one Levenberg–Marquardt run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LmResult {
-    /// Parameters.
+    /// The parameters at the end of the run, in the order and units of the free parameters.
     pub theta: Vec<f64>,
     /// ½ Σ r².
     pub cost: f64,
-    /// Iterations.
+    /// Levenberg–Marquardt iterations taken.
     pub iterations: usize,
-    /// Residual evaluations.
+    /// Evaluations of the residual vector (each simulates every run), Jacobian columns included.
     pub evaluations: usize,
     /// Residuals at the optimum.
     pub residuals: Vec<f64>,

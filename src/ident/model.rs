@@ -173,7 +173,7 @@ pub fn normal(rng: &mut StudyRng) -> f64 {
 /// A planned synthetic run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SynthRun {
-    /// Run name.
+    /// Name of the run, written as its `run_id`.
     pub id: String,
     /// Duration (s).
     pub duration_s: f64,

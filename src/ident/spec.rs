@@ -18,16 +18,17 @@ use crate::error::SpecError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParameterSpec {
-    /// Vehicle-file key path.
+    /// Dotted key path of the value in the vehicle file (e.g. `hull.cross_flow_drag_coefficient`).
     pub key: String,
-    /// Lower bound.
+    /// Smallest value the fit may give the parameter, in the vehicle file's units for the key.
     pub lower: f64,
-    /// Upper bound.
+    /// Largest value the fit may give the parameter, in the vehicle file's units for the key.
     pub upper: f64,
     /// Initial value (default: the vehicle file's value).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial: Option<f64>,
-    /// Gaussian prior mean.
+    /// Mean of a Gaussian prior on the parameter, in its units; give it with `prior_sd` or not at
+    /// all.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prior_mean: Option<f64>,
     /// Gaussian prior standard deviation.
@@ -47,11 +48,11 @@ pub struct ChannelSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IdentifyFile {
-    /// Study name.
+    /// Name of the identification; the default output folder is `reports/<name>`.
     pub name: String,
     /// Must be `identify`.
     pub kind: String,
-    /// Free text.
+    /// Free-text description, for readers only; empty when absent.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub description: String,
     /// Vehicle file (or `tendon` / `propeller`).
@@ -69,7 +70,7 @@ pub struct IdentifyFile {
     pub drop_invalid: bool,
     /// Channels used and their noise (`u_m_s = { sigma = 0.01 }`, `psi_deg = { sigma = 0.5 }`).
     pub channels: BTreeMap<String, ChannelSpec>,
-    /// Free parameters.
+    /// The parameters to identify, each a vehicle-file key with bounds and an optional prior.
     pub parameters: Vec<ParameterSpec>,
     /// Latin-hypercube starts besides the initial values.
     #[serde(default = "default_starts")]
@@ -80,10 +81,10 @@ pub struct IdentifyFile {
     /// Levenberg–Marquardt iterations per start.
     #[serde(default = "default_iterations")]
     pub max_iterations: usize,
-    /// Parameters to profile.
+    /// Key paths of the free parameters whose profile-likelihood curve is computed (default none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub profile: Vec<String>,
-    /// Seed.
+    /// Seed of the Latin-hypercube starts (default 1); the same seed gives the same fit.
     #[serde(default = "default_seed")]
     pub seed: u64,
     /// Output folder (default `reports/<name>`).
@@ -111,15 +112,15 @@ pub struct Identification {
     pub file: IdentifyFile,
     /// Where it was read from.
     pub path: PathBuf,
-    /// The baseline vehicle.
+    /// The vehicle with the study's overrides applied, before any parameter is fitted.
     pub baseline: VehicleConfig,
-    /// Runs used.
+    /// The runs the fit uses, after the `runs` filter, in SI.
     pub runs: Vec<Run>,
     /// Rows dropped on load.
     pub dropped: usize,
     /// Channels used with σ in SI.
     pub channels: Vec<(Channel, f64)>,
-    /// Initial values.
+    /// Start value of each free parameter: its `initial`, else the vehicle file's value.
     pub initial: Vec<f64>,
 }
 

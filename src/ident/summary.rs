@@ -83,7 +83,7 @@ pub struct ParameterSummary {
     /// The 95 % interval θ ± t·SE, low end first.
     #[serde(deserialize_with = "nan_as_null::pair")]
     pub ci95: [f64; 2],
-    /// The fitted value.
+    /// The fitted value, in the vehicle file's units for the key.
     #[serde(deserialize_with = "nan_as_null::one")]
     pub estimate: f64,
     /// The value the fit started from.

@@ -11,7 +11,7 @@ use super::spec::ParameterSpec;
 /// A profile-likelihood curve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
-    /// Parameter key.
+    /// Key path of the profiled parameter, as in the study's `parameters`.
     pub key: String,
     /// Values the parameter was fixed at.
     pub grid: Vec<f64>,
@@ -19,7 +19,7 @@ pub struct Profile {
     pub delta_chi2: Vec<f64>,
     /// Lower end of the 95 % profile interval (NaN when the grid does not reach it).
     pub low: f64,
-    /// Upper end.
+    /// Upper end of the 95 % profile interval (NaN when the grid does not reach it).
     pub high: f64,
 }
 
@@ -38,15 +38,15 @@ pub fn t975(nu: f64) -> f64 {
 pub struct Uncertainty {
     /// Residual variance factor s² (reduced χ²).
     pub s2: f64,
-    /// Degrees of freedom.
+    /// Degrees of freedom n − p of the residuals (at least 1).
     pub dof: usize,
     /// Covariance (physical units).
     pub covariance: DMatrix<f64>,
-    /// Standard errors.
+    /// Standard error of each parameter, √ of the covariance diagonal (physical units).
     pub std_err: Vec<f64>,
     /// 95 % half-widths.
     pub ci95: Vec<f64>,
-    /// Correlations.
+    /// Correlation matrix of the parameters, from the covariance (–, in [−1, 1]).
     pub correlation: DMatrix<f64>,
     /// Condition number of JᵀJ (scaled by the parameter spans).
     pub condition: f64,

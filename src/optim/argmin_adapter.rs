@@ -345,7 +345,7 @@ impl Optimiser for NelderMead {
 pub struct ParticleSwarmSettings {
     /// Swarm size (one batch per generation).
     pub particles: usize,
-    /// Inertia weight.
+    /// Weight of a particle's previous velocity in its next one (–; default 1/(2 ln 2)).
     pub inertia: f64,
     /// Pull towards each particle's best.
     pub cognitive: f64,

@@ -127,9 +127,9 @@ pub enum OptimError {
     /// A setting out of range, naming the setting.
     #[error("optimiser.{key} = {value}: {reason}")]
     Setting {
-        /// Setting name.
+        /// The setting's name under `[optimiser]`, as written in the study file.
         key: &'static str,
-        /// Offending value.
+        /// The value given for it, as printed.
         value: String,
         /// What is expected.
         reason: String,
@@ -139,13 +139,14 @@ pub enum OptimError {
     BadSetting {
         /// The setting named by the parser (or `method`).
         key: String,
-        /// Parser message.
+        /// Why the table does not parse: `method` missing or unknown, an unknown setting, or
+        /// the parser's message.
         reason: String,
     },
     /// The method cannot work on this space (e.g. categorical genes for Nelder-Mead).
     #[error("{method} cannot handle {what}")]
     Unsupported {
-        /// Method name.
+        /// Name of the method, as written in the study file's `method`.
         method: &'static str,
         /// What it cannot handle.
         what: String,
@@ -155,7 +156,7 @@ pub enum OptimError {
     Mismatch {
         /// Points proposed by the last `ask`.
         asked: usize,
-        /// Outcomes received.
+        /// Outcomes passed to this `tell`.
         told: usize,
     },
     /// The inner solver (e.g. argmin) failed.
