@@ -12,9 +12,9 @@ use crate::maneuver::Maneuver;
 /// One benchmark row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchRow {
-    /// Vehicle name.
+    /// Default vehicle timed (`tendon` or `propeller`).
     pub vehicle: String,
-    /// Manoeuvre.
+    /// Manoeuvre timed, with one execute phase.
     pub maneuver: Maneuver,
     /// Simulated time (s).
     pub simulated_s: f64,

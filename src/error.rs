@@ -47,7 +47,7 @@ pub enum SimError {
         t_s: f64,
         /// Name of the state channel.
         channel: &'static str,
-        /// The value found.
+        /// The non-finite value itself (NaN or ±∞).
         value: f64,
     },
     /// The run passed the wall-clock deadline of its settings ([`crate::sim::Deadline`]).
@@ -79,7 +79,7 @@ pub mod limits {
     pub const MAX_TANK_ROWS: usize = 10_000_000;
     /// Size of one input file (bytes).
     pub const MAX_FILE_BYTES: u64 = 1 << 30;
-    /// Worker threads.
+    /// Most worker threads `--jobs` accepts; 0 there means all cores.
     pub const MAX_JOBS: usize = 1024;
 }
 
@@ -90,25 +90,25 @@ pub enum LoadError {
     /// The file could not be read.
     #[error("{path}: cannot read: {source}")]
     Io {
-        /// File path.
+        /// The file that could not be read, as given.
         path: PathBuf,
-        /// Underlying error.
+        /// The operating-system error from opening or reading it.
         source: std::io::Error,
     },
     /// The file is not valid for its schema (syntax, unknown key, wrong type).
     #[error("{path}:{line}: {message}")]
     Syntax {
-        /// File path.
+        /// The file whose text or schema is wrong.
         path: PathBuf,
         /// 1-based line number (0 when unknown).
         line: usize,
-        /// One-line description.
+        /// What is wrong, on one line: the TOML parser's message or the rule the file breaks.
         message: String,
     },
     /// A value in the file is not physical.
     #[error("{path}: {source}")]
     Invalid {
-        /// File path.
+        /// The file that holds the refused value.
         path: PathBuf,
         /// The failing rule.
         source: ParamError,
@@ -116,7 +116,7 @@ pub enum LoadError {
     /// A `--set key=value` override that cannot be applied.
     #[error("{path}: --set {}: {message}", shown(assignment))]
     Override {
-        /// File path.
+        /// The vehicle file the override was applied to.
         path: PathBuf,
         /// The override as given.
         assignment: String,
@@ -127,7 +127,7 @@ pub enum LoadError {
     /// model cannot take.
     #[error("{path}: {message}")]
     Data {
-        /// File path.
+        /// The data file that cannot be used.
         path: PathBuf,
         /// What is wrong.
         message: String,
@@ -135,9 +135,9 @@ pub enum LoadError {
     /// A column of a data table whose type cannot be used.
     #[error("{path}: column `{}`: {message}", shown(column))]
     Column {
-        /// File path.
+        /// The data table that holds the column.
         path: PathBuf,
-        /// Column name.
+        /// Name of the column as written in the table's header.
         column: String,
         /// Why it failed.
         message: String,
@@ -145,12 +145,12 @@ pub enum LoadError {
     /// A row of a data table that cannot be used.
     #[error("{path}: row {row}, column `{}`: {message}", shown(column))]
     Table {
-        /// File path.
+        /// The data table that holds the row.
         path: PathBuf,
         /// The row: in a CSV file its 1-based line, counting the header and any blank or
         /// comment lines (see [`crate::csv`]); in a Parquet table the 1-based data row.
         row: usize,
-        /// Column name.
+        /// Name of the column whose value in that row cannot be used.
         column: String,
         /// Why it failed.
         message: String,
@@ -324,7 +324,7 @@ pub enum SpecError {
         path: PathBuf,
         /// 1-based line.
         line: usize,
-        /// Parser message.
+        /// The TOML parser's message, on one line.
         message: String,
     },
     /// A referenced file (vehicle, catalogue) failed to load.

@@ -33,7 +33,7 @@ enum Cmd {
         /// `tendon`, `propeller` (the shipped defaults) or a vehicle file.
         #[arg(long)]
         vehicle: String,
-        /// The manoeuvre.
+        /// The manoeuvre to simulate.
         #[arg(long, value_enum)]
         maneuver: Maneuver,
         /// Override a value of the vehicle file: `--set hull.mass_kg=7.5` (repeatable).
@@ -71,10 +71,10 @@ enum Cmd {
         /// Override a value of the true vehicle (repeatable).
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         sets: Vec<String>,
-        /// Output folder.
+        /// Output folder for the runs and the true vehicle file.
         #[arg(long)]
         out: PathBuf,
-        /// Noise seed.
+        /// Seed of the measurement noise; the same seed gives the same runs.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Multiplier of the default noise levels (0 = noise-free).

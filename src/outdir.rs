@@ -76,7 +76,7 @@ pub struct Marker {
     pub robosalmon_output: u32,
     /// The command that wrote the folder (`simulate`, `run`, `synth`, `compare`, `report`).
     pub command: String,
-    /// Program version.
+    /// Model version that wrote the folder ([`crate::config::MODEL_VERSION`]).
     pub version: String,
     /// False while a run writes in place (a study); true once every file is listed.
     pub complete: bool,
@@ -605,7 +605,7 @@ impl Output {
         Ok(out)
     }
 
-    /// The folder.
+    /// The output folder (`--out`) this handle claimed; not the staging folder inside it.
     #[must_use]
     pub fn dir(&self) -> &Path {
         &self.dir

@@ -273,9 +273,9 @@ pub fn value_at<'t>(root: &'t toml::Table, key: &str) -> Option<&'t toml::Value>
 /// A value outside its stated range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RangeViolation {
-    /// The annotation.
+    /// The annotation whose `range` the value leaves, with its key, tag and source.
     pub annotation: Annotation,
-    /// The value found.
+    /// The value in the file, outside `annotation.range`.
     pub value: f64,
 }
 

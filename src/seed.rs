@@ -106,7 +106,7 @@ pub const SEED_VALUES: [SeedValue; 4] = [
 /// The closest a search inside the stated ranges came to a Seed number on its own.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reachable {
-    /// The vehicle.
+    /// The vehicle the Seed number belongs to (tendon or propeller).
     pub kind: VehicleKind,
     /// Metric key `maneuver.metric`.
     pub metric: &'static str,

@@ -52,9 +52,10 @@ pub const MODEL_VERSION: &str = concat!("robosalmon-model/", env!("CARGO_PKG_VER
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum VehicleKind {
-    /// Tendon-drive fish.
+    /// The tendon-drive RoboSalmon: a servo bends a D-H tail through two tendons (Seed §2).
     Tendon,
-    /// Propeller and rudder.
+    /// The propeller/rudder vehicle of the same size that the Seed compares the fish with (§5 of
+    /// docs/model.md).
     Propeller,
 }
 
@@ -64,29 +65,30 @@ pub enum VehicleKind {
 pub struct TendonFile {
     /// Always `"tendon"`.
     pub kind: VehicleKind,
-    /// Display name.
+    /// Display name in tables and reports; empty (the default) means the file's stem.
     #[serde(default)]
     pub name: String,
-    /// Water.
+    /// The water (`[environment]`): its density ρ.
     pub environment: Environment,
-    /// Hull.
+    /// The hull: a `hull = "…"` path to the shared hull file, or an inline `[hull]` (§1.3 of
+    /// docs/model.md).
     pub hull: HullParams,
-    /// Tail servo.
+    /// The tail servo (`[servo]`) that pulls the tendons.
     pub servo: ServoParams,
-    /// Tendon geometry.
+    /// Servo-arm radius and tendon offset (`[tendon]`).
     pub tendon: TendonParams,
-    /// Tail and fin.
+    /// Tail links and caudal-fin geometry (`[tail]`).
     pub tail: TailParams,
     /// Thrust and fin drag.
     pub thrust: FinThrustParams,
-    /// Input limits.
+    /// Tail-beat frequency, amplitude and steering offset at full input (`[drive]`).
     pub drive: TendonDrive,
     /// The vehicle's own parts inside the hull's mass budget.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub parts: BTreeMap<String, PartMass>,
-    /// Step sizes.
+    /// Fast and vehicle step sizes of the multirate loop (`[sim]`, s).
     pub sim: SimSettings,
-    /// Manoeuvre settings.
+    /// The manoeuvres' settings (`[maneuvers]`); the defaults when the table is absent.
     #[serde(default)]
     pub maneuvers: ManeuverSettings,
 }
@@ -114,31 +116,32 @@ impl TendonFile {
 pub struct PropellerFile {
     /// Always `"propeller"`.
     pub kind: VehicleKind,
-    /// Display name.
+    /// Display name in tables and reports; empty (the default) means the file's stem.
     #[serde(default)]
     pub name: String,
-    /// Water.
+    /// The water (`[environment]`): its density ρ.
     pub environment: Environment,
-    /// Hull.
+    /// The hull: a `hull = "…"` path to the shared hull file, or an inline `[hull]` (§1.3 of
+    /// docs/model.md).
     pub hull: HullParams,
-    /// Propulsion motor.
+    /// The propulsion motor (`[motor]`; an RS-540 proxy, docs/model.md §5.1).
     pub motor: DcMotorParams,
-    /// Gearbox and propeller.
+    /// Gearbox, propeller and hull-interaction constants (`[propulsion]`).
     pub propulsion: PropulsionParams,
-    /// Rudder.
+    /// The rudder behind the propeller (`[rudder]`).
     pub rudder: RudderParams,
-    /// Fixed stabiliser fins.
+    /// The fixed cruciform stabiliser fins at the stern (`[stabiliser]`; area 0 for none).
     pub stabiliser: StabiliserParams,
-    /// Rudder servo.
+    /// The servo that turns the rudder (`[rudder_servo]`).
     pub rudder_servo: ServoParams,
-    /// Input limit.
+    /// Motor voltage at full throttle (`[drive]`).
     pub drive: PropellerDrive,
     /// The vehicle's own parts inside the hull's mass budget.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub parts: BTreeMap<String, PartMass>,
-    /// Step sizes.
+    /// Fast and vehicle step sizes of the multirate loop (`[sim]`, s).
     pub sim: SimSettings,
-    /// Manoeuvre settings.
+    /// The manoeuvres' settings (`[maneuvers]`); the defaults when the table is absent.
     #[serde(default)]
     pub maneuvers: ManeuverSettings,
 }
@@ -164,9 +167,9 @@ impl PropellerFile {
 /// The built model of either vehicle.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Model {
-    /// Tendon drive.
+    /// The built tendon-drive vehicle.
     Tendon(Box<TendonVehicle>),
-    /// Propeller and rudder.
+    /// The built propeller/rudder vehicle.
     Propeller(Box<PropellerVehicle>),
 }
 
@@ -189,9 +192,9 @@ pub struct VehicleConfig {
     pub name: String,
     /// The built model.
     pub model: Model,
-    /// Step sizes.
+    /// Fast and vehicle step sizes of the multirate loop (s), from the file's `[sim]`.
     pub sim: SimSettings,
-    /// Manoeuvre settings.
+    /// The manoeuvres' settings, from the file's `[maneuvers]` or their defaults.
     pub maneuvers: ManeuverSettings,
     /// Values outside their stated ranges, one line each.
     pub warnings: Vec<String>,

@@ -32,7 +32,7 @@ pub enum ValueKind {
     Text,
     /// `true` or `false`.
     Bool,
-    /// A list.
+    /// A TOML array (a list of values).
     Array,
 }
 
@@ -109,7 +109,7 @@ impl std::fmt::Display for KeyPath {
 /// One value of a design: a checked key and a value of the kind it holds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Assignment {
-    /// The key.
+    /// The checked key path the value is assigned to.
     pub key: KeyPath,
     /// Its value, of the key's kind.
     pub value: toml::Value,

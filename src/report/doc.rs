@@ -12,15 +12,15 @@ use std::fmt::Write as _;
 pub enum Block {
     /// A heading of level 2 or 3 (level 1 is the title).
     Heading(u8, String),
-    /// A paragraph.
+    /// A paragraph of plain text; a span between backticks becomes code.
     Para(String),
     /// A bulleted list.
     List(Vec<String>),
     /// A table: header cells, rows, and a caption above it (may be empty).
     Table {
-        /// Caption.
+        /// Caption shown above the table; empty for none.
         caption: String,
-        /// Header cells.
+        /// Header cells, one per column.
         head: Vec<String>,
         /// Body rows (each as long as `head`).
         rows: Vec<Vec<String>>,
@@ -31,7 +31,7 @@ pub enum Block {
         stem: String,
         /// The SVG document.
         svg: String,
-        /// Caption.
+        /// Caption shown under the figure after its number ("Figure n.").
         caption: String,
     },
     /// Pre-formatted text (a vehicle file).
@@ -40,10 +40,10 @@ pub enum Block {
     Details(String, Vec<Block>),
 }
 
-/// A report.
+/// A whole report: a title and its blocks, rendered as HTML or as Markdown.
 #[derive(Debug, Clone, Default)]
 pub struct Doc {
-    /// Title.
+    /// Title of the report: the HTML `<title>` and level-1 heading.
     pub title: String,
     /// Blocks in order.
     pub blocks: Vec<Block>,

@@ -26,7 +26,7 @@ pub enum ReportError {
     /// A file or folder could not be written.
     #[error("{path}: {message}")]
     Write {
-        /// The path.
+        /// The file or folder that could not be written.
         path: PathBuf,
         /// What went wrong.
         message: String,

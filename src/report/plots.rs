@@ -17,9 +17,9 @@ use plotters::prelude::*;
 pub struct Series<'a> {
     /// Legend label (empty: no legend entry).
     pub label: &'a str,
-    /// Abscissae.
+    /// Abscissae, in the units of the figure's x-axis label.
     pub x: &'a [f64],
-    /// Ordinates.
+    /// Ordinates, one per abscissa, in the units of the figure's y-axis label.
     pub y: &'a [f64],
     /// Dashed (the Seed draws the propeller vehicle dashed).
     pub dashed: bool,
@@ -32,13 +32,13 @@ pub struct Series<'a> {
 /// A whole figure.
 #[derive(Debug, Clone)]
 pub struct Figure<'a> {
-    /// Title.
+    /// Title drawn above the plot.
     pub title: &'a str,
     /// x-axis label with unit.
     pub x_label: &'a str,
     /// y-axis label with unit.
     pub y_label: &'a str,
-    /// Curves.
+    /// The curves, drawn in order (colours by position unless a series sets its own).
     pub series: Vec<Series<'a>>,
     /// Same scale on both axes (tracks).
     pub equal_aspect: bool,
@@ -327,7 +327,7 @@ pub fn render_panels(
 /// own range, coloured by one axis, with one row highlighted.
 #[derive(Debug, Clone)]
 pub struct Parallel<'a> {
-    /// Title.
+    /// Title drawn above the plot.
     pub title: &'a str,
     /// Axis names (variables, then responses), with units.
     pub axes: &'a [String],

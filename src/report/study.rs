@@ -28,7 +28,7 @@ fn err(path: &Path, e: impl std::fmt::Display) -> StudyError {
 /// The evaluations as a polars frame: one row per evaluation, unit-suffixed columns.
 ///
 /// # Errors
-/// Polars errors.
+/// Any error polars raises while building the frame's columns.
 pub fn evaluations_frame(study: &Study, res: &StudyResult) -> PolarsResult<DataFrame> {
     let r = &res.records;
     let n = r.len();

@@ -40,9 +40,9 @@ pub enum Variable {
         name: String,
         /// The vehicle key it sets.
         key: String,
-        /// Smallest value.
+        /// Smallest value the variable takes (included).
         lower: i64,
-        /// Largest value.
+        /// Largest value the variable takes (included).
         upper: i64,
     },
     /// One of listed values (any TOML value of the key's kind).

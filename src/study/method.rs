@@ -104,9 +104,9 @@ pub enum Method {
     LatinHypercube(LatinHypercubeSettings),
     /// Sobol' sequence.
     Sobol(SobolSettings),
-    /// Full-factorial grid.
+    /// Full-factorial grid: every combination of evenly spaced values and levels per variable.
     Grid(GridSettings),
-    /// Morris screening.
+    /// Morris elementary-effects screening: one-at-a-time trajectories through the space.
     Morris(MorrisSettings),
 }
 

@@ -42,7 +42,7 @@ pub enum StudyError {
     /// The evaluator (abort policy, journal).
     #[error(transparent)]
     Eval(#[from] EvalError),
-    /// The method.
+    /// The optimiser or DOE method refused its settings or was misused.
     #[error("optimiser: {0}")]
     Optim(#[from] OptimError),
     /// Writing the output folder.
@@ -50,7 +50,7 @@ pub enum StudyError {
     Io {
         /// File or folder.
         path: PathBuf,
-        /// What failed.
+        /// What failed: the operating-system error, or why the study could not be serialised.
         message: String,
     },
 }
@@ -251,7 +251,7 @@ pub trait Progress: Sync {
     fn finish(&self);
 }
 
-/// Silence.
+/// A [`Progress`] that reports nothing.
 pub struct NoProgress;
 
 impl Progress for NoProgress {
@@ -284,7 +284,7 @@ impl std::fmt::Debug for RunOptions<'_> {
 /// Sensitivity of one response to each variable.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sensitivity {
-    /// Response metric.
+    /// Name of the response metric ranked.
     pub response: String,
     /// Method: `morris` (μ*, σ) or `src` (standardised regression coefficient, R²).
     pub method: &'static str,
@@ -298,7 +298,7 @@ pub struct Sensitivity {
 pub struct StudyResult {
     /// Every evaluation in order.
     pub records: Vec<Record>,
-    /// Counters.
+    /// How the evaluations were answered (simulated, cache, journal) and how many failed.
     pub counts: Counts,
     /// Wall time of this run (s).
     pub wall_s: f64,
@@ -310,7 +310,7 @@ pub struct StudyResult {
     pub pareto: Vec<usize>,
     /// Sensitivity rankings (DOE).
     pub sensitivity: Vec<Sensitivity>,
-    /// Threads used.
+    /// Threads that evaluated: the local pool's size, or the farm's threads in an MPI job.
     pub threads: usize,
     /// The baseline design (the study's starting point), evaluated once outside the budget
     /// unless the study evaluated it.

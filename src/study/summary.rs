@@ -31,7 +31,7 @@ fn finite(x: f64) -> Option<f64> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum NumberOrText {
-    /// A number.
+    /// A number: a real or integer value, or a numeric bound.
     Number(f64),
     /// A text: a level's label, a metric's name, or a description of the bound.
     Text(String),
@@ -251,7 +251,7 @@ pub struct StudySummary {
     pub evaluations: usize,
     /// Simulated evaluations per second of wall-clock time in this run.
     pub evaluations_per_s: f64,
-    /// Failed evaluations.
+    /// Evaluations that failed, of any class (the evaluator's failed count).
     pub failures: usize,
     /// Each objective's metric at the baseline and at the best design (`null` without both).
     #[serde(deserialize_with = "required")]

@@ -28,7 +28,7 @@ pub use stored::{Stored, StoredParameter, StoredRun, StoredVehicle, TRACE_COLUMN
 pub struct Entry {
     /// The label in tables and legends.
     pub label: String,
-    /// The vehicle.
+    /// The built vehicle, with its step sizes and manoeuvre settings.
     pub cfg: VehicleConfig,
     /// The file whose comments give each value's provenance (usually the vehicle file).
     pub provenance_file: Option<PathBuf>,

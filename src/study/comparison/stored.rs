@@ -36,7 +36,7 @@ pub struct StoredParameter {
     /// Provenance tag `S`, `D` or `E`, when the file gives one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tag: Option<String>,
-    /// Stated physical range.
+    /// The `[lo, hi]` range the file states for the value; `None` when it states none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub range: Option<(f64, f64)>,
 }
