@@ -42,13 +42,13 @@ pub struct ManeuverSettings {
     /// Execute instants per tail-beat period over which the turn and zig-zag metrics are
     /// averaged (1 = a single run, not phase-robust).
     pub execute_phases: usize,
-    /// Servo step.
+    /// The servo step test (`[maneuvers.step]`): amplitude and hold of each level.
     pub step: StepSettings,
-    /// Forward run.
+    /// The forward run at full input (`[maneuvers.surge]`): its length and averaging window.
     pub surge: SurgeSettings,
-    /// Turning circle.
+    /// The turning circle at full steer (`[maneuvers.turn]`): approach and run length.
     pub turn: TurnSettings,
-    /// Zig-zag.
+    /// The zig-zag (`[maneuvers.zigzag]`): approach, switching heading and run length.
     pub zigzag: ZigzagSettings,
 }
 
@@ -261,18 +261,19 @@ impl Maneuver {
 /// Metrics of one manoeuvre.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Metrics {
-    /// Servo step.
+    /// Step-response metrics of the servo (rise, overshoot, settling, current).
     Step(StepMetrics),
-    /// Forward run.
+    /// Speed, power and current of the forward run at full input.
     Surge(SurgeMetrics),
-    /// Turning circle.
+    /// Radius, advance, transfer and steady-turn values of the turning circle.
     Turn(TurnMetrics),
-    /// Zig-zag.
+    /// Overshoots and times of the zig-zag, phase-averaged, with their range.
     Zigzag(ZigzagMetrics),
 }
 
 impl Metrics {
-    /// Named values.
+    /// The metrics as (name with unit, value) pairs, in the order of
+    /// [`Maneuver::metric_names`].
     #[must_use]
     pub fn list(&self) -> MetricList {
         match self {

@@ -10,7 +10,8 @@ use crate::math::G_M_S2;
 use crate::model::vehicle::{Input, Vehicle};
 use crate::sim::{simulate, SimSettings, Trajectory};
 
-/// Forward run settings.
+/// Forward-run settings (`[maneuvers.surge]`): the run length from rest and the final window
+/// the steady values are averaged over.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SurgeSettings {
@@ -31,7 +32,7 @@ impl Default for SurgeSettings {
 }
 
 define_metrics! {
-/// Forward-run metrics.
+/// Forward-run metrics: speeds, power and currents of a run at full input from rest.
 pub struct SurgeMetrics {
     /// Largest instantaneous surge speed (m/s).
     pub max_surge_speed_m_s: f64,

@@ -9,7 +9,8 @@ use crate::model::vehicle::{Input, Vehicle};
 use crate::sim::{simulate, SimSettings, Trajectory};
 use serde::{Deserialize, Serialize};
 
-/// Turning-circle settings.
+/// Turning-circle settings (`[maneuvers.turn]`): the straight approach at full throttle,
+/// then full steer until the end of the run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TurnSettings {

@@ -8,7 +8,8 @@ use crate::model::vehicle::{Input, Vehicle};
 use crate::sim::{simulate, SimSettings, Trajectory};
 use serde::{Deserialize, Serialize};
 
-/// Zig-zag settings.
+/// Zig-zag settings (`[maneuvers.zigzag]`): the straight approach, the heading change that
+/// reverses the steer, and the run length.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ZigzagSettings {

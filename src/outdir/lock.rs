@@ -186,3 +186,27 @@ pub(super) fn acquire(dir: &Path, command: &str) -> Result<(Lock, Option<String>
         "in use by another robosalmon run (its lock file keeps changing): pick another --out",
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dead_or_unreaped_process_is_not_alive() {
+        assert_eq!(alive(std::process::id(), None), Some(true));
+        let start = process_start(std::process::id());
+        assert_eq!(alive(std::process::id(), start.map(|s| s + 1)), Some(false));
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let pid = child.id();
+        // Exited but not yet waited for: a zombie.
+        let t0 = std::time::Instant::now();
+        while process_stat(pid).is_some_and(|s| s.0 != 'Z')
+            && t0.elapsed() < std::time::Duration::from_secs(10)
+        {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        assert_eq!(alive(pid, None), Some(false));
+        child.wait().unwrap();
+        assert_eq!(alive(pid, None), Some(false));
+    }
+}

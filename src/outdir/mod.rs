@@ -19,17 +19,20 @@
 //! - **Checksums.** When an output is complete its marker lists every file with its size and
 //!   FNV-1a checksum, written last; [`Output::claim_existing`] (`report DIR`) refuses a folder
 //!   whose stored tables no longer match.
+//!
+//! The lock is in `lock.rs`, the marker and its checks in `marker.rs`; this file keeps the
+//! claiming, staging and swapping (a fifth of it is their unit tests).
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
-
 mod lock;
+mod marker;
 
 pub use lock::utc;
 use lock::{acquire, Lock};
+pub use marker::{file_sum, read_marker, verify, FileSum, Marker};
+use marker::{sums, verify_vehicle_files, write_marker};
 
 /// The marker file of an output folder.
 pub const MARKER: &str = "robosalmon-output.json";
@@ -37,16 +40,6 @@ pub const MARKER: &str = "robosalmon-output.json";
 pub const LOCK: &str = ".robosalmon.lock";
 const STAGING: &str = ".robosalmon-staging-";
 const PREVIOUS: &str = ".robosalmon-previous-";
-
-/// Files a report rebuild writes again: not checked against the manifest.
-fn regenerated(rel: &str) -> bool {
-    let name = rel.rsplit('/').next().unwrap_or(rel);
-    name == "report.html"
-        || name == "report.md"
-        || Path::new(name)
-            .extension()
-            .is_some_and(|x| x == "png" || x == "svg")
-}
 
 /// A refused or failed output folder: the path and what is wrong, in one line.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -63,63 +56,6 @@ fn oerr(path: &Path, message: impl std::fmt::Display) -> OutError {
         path: path.to_path_buf(),
         message: message.to_string(),
     }
-}
-
-/// Size and checksum of one stored file.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct FileSum {
-    /// Size (bytes).
-    pub bytes: u64,
-    /// FNV-1a 64-bit checksum of the content, as 16 hex digits.
-    pub fnv1a64: String,
-}
-
-/// The marker file's content.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Marker {
-    /// Format version (1).
-    pub robosalmon_output: u32,
-    /// The command that wrote the folder (`simulate`, `run`, `synth`, `compare`, `report`).
-    pub command: String,
-    /// Model version that wrote the folder ([`crate::config::MODEL_VERSION`]).
-    pub version: String,
-    /// False while a run writes in place (a study); true once every file is listed.
-    pub complete: bool,
-    /// Top-level entries this output holds (complete outputs).
-    #[serde(default)]
-    pub entries: Vec<String>,
-    /// Top-level entries that were there before and are not this program's (a run in place).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub foreign: Vec<String>,
-    /// Every file of the output (relative path, `/`-separated) with its checksum; written last.
-    #[serde(default)]
-    pub files: BTreeMap<String, FileSum>,
-}
-
-/// FNV-1a 64-bit over a file, streamed.
-///
-/// # Errors
-/// The file cannot be read.
-pub fn file_sum(path: &Path) -> Result<FileSum, OutError> {
-    use std::io::Read;
-    let mut f = std::fs::File::open(path).map_err(|e| oerr(path, e))?;
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut buf = vec![0u8; 1 << 16];
-    let mut bytes = 0u64;
-    loop {
-        let n = f.read(&mut buf).map_err(|e| oerr(path, e))?;
-        if n == 0 {
-            break;
-        }
-        bytes += n as u64;
-        for &b in &buf[..n] {
-            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    Ok(FileSum {
-        bytes,
-        fnv1a64: format!("{h:016x}"),
-    })
 }
 
 /// Our own bookkeeping entries (never part of an output, never foreign).
@@ -141,35 +77,6 @@ fn entries(dir: &Path) -> Result<BTreeSet<String>, OutError> {
         out.insert(e.file_name().to_string_lossy().into_owned());
     }
     Ok(out)
-}
-
-/// Reads the marker of `dir`, if it has one.
-///
-/// # Errors
-/// A marker that cannot be read or parsed.
-pub fn read_marker(dir: &Path) -> Result<Option<Marker>, OutError> {
-    let p = dir.join(MARKER);
-    match std::fs::read_to_string(&p) {
-        Ok(text) => serde_json::from_str(&text)
-            .map(Some)
-            .map_err(|e| oerr(&p, format!("damaged marker file: {e}"))),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(oerr(&p, e)),
-    }
-}
-
-fn write_marker(dir: &Path, m: &Marker) -> Result<(), OutError> {
-    let p = dir.join(MARKER);
-    let tmp = dir.join(format!("{MARKER}.tmp~"));
-    let text = serde_json::to_string_pretty(m).map_err(|e| oerr(&p, e))? + "\n";
-    let mut f = std::fs::File::create(&tmp).map_err(|e| oerr(&tmp, e))?;
-    f.write_all(text.as_bytes())
-        .and_then(|()| f.sync_all())
-        .map_err(|e| oerr(&tmp, e))?;
-    drop(f);
-    std::fs::rename(&tmp, &p).map_err(|e| oerr(&p, e))?;
-    sync_dir(dir);
-    Ok(())
 }
 
 /// Makes a folder's entries durable (best effort: not every platform can open a folder).
@@ -708,94 +615,6 @@ fn restore_marker(dir: &Path, previous: Option<&str>) {
     }
 }
 
-/// Checksums of every file under the top-level `entries` of `dir`.
-fn sums(dir: &Path, entries: &BTreeSet<String>) -> Result<BTreeMap<String, FileSum>, OutError> {
-    let mut out = BTreeMap::new();
-    let mut stack: Vec<(PathBuf, String)> =
-        entries.iter().map(|e| (dir.join(e), e.clone())).collect();
-    while let Some((p, rel)) = stack.pop() {
-        let m = std::fs::symlink_metadata(&p).map_err(|e| oerr(&p, e))?;
-        if m.is_dir() {
-            for e in std::fs::read_dir(&p).map_err(|e| oerr(&p, e))? {
-                let e = e.map_err(|e| oerr(&p, e))?;
-                let name = e.file_name().to_string_lossy().into_owned();
-                stack.push((e.path(), format!("{rel}/{name}")));
-            }
-        } else if m.is_file() {
-            out.insert(rel, file_sum(&p)?);
-        }
-    }
-    Ok(out)
-}
-
-/// Checks every stored file listed in the marker (all but the report and figures, which a
-/// rebuild writes again) against its checksum.
-///
-/// # Errors
-/// The first missing or changed file.
-pub fn verify(dir: &Path, marker: &Marker) -> Result<(), OutError> {
-    for (rel, want) in &marker.files {
-        if regenerated(rel) {
-            continue;
-        }
-        let p = dir.join(rel);
-        if !p.is_file() {
-            return Err(oerr(
-                &p,
-                format!(
-                    "missing: it is listed in {MARKER}; re-run the command that wrote this folder"
-                ),
-            ));
-        }
-        let got = file_sum(&p)?;
-        if got != *want {
-            return Err(oerr(
-                &p,
-                format!(
-                    "changed since robosalmon wrote it ({} bytes, checksum {}; {MARKER} records {} bytes, checksum {}): the report would not show what was computed; re-run the command that wrote this folder",
-                    got.bytes, got.fnv1a64, want.bytes, want.fnv1a64
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Every vehicle file (a `.toml` whose `kind` is `tendon` or `propeller`) under the `entries`
-/// of `dir` must load again: an output is never a file the next command refuses.
-fn verify_vehicle_files(dir: &Path, entries: &BTreeSet<String>) -> Result<(), OutError> {
-    let mut stack: Vec<PathBuf> = entries.iter().map(|e| dir.join(e)).collect();
-    while let Some(p) = stack.pop() {
-        if p.is_dir() {
-            for e in std::fs::read_dir(&p).map_err(|e| oerr(&p, e))?.flatten() {
-                stack.push(e.path());
-            }
-            continue;
-        }
-        if p.extension().is_none_or(|x| x != "toml") {
-            continue;
-        }
-        let Ok(text) = std::fs::read_to_string(&p) else {
-            continue;
-        };
-        let is_vehicle = toml::from_str::<toml::Table>(&text).ok().is_some_and(|t| {
-            matches!(
-                t.get("kind").and_then(toml::Value::as_str),
-                Some("tendon" | "propeller")
-            )
-        });
-        if is_vehicle {
-            crate::config::VehicleConfig::from_text(&p, &text, &[]).map_err(|err| {
-                oerr(
-                    &p,
-                    format!("the vehicle file this run wrote does not load again: {err}"),
-                )
-            })?;
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -925,25 +744,6 @@ mod tests {
             e.message.contains("changed since robosalmon wrote it"),
             "{e}"
         );
-    }
-
-    #[test]
-    fn a_dead_or_unreaped_process_is_not_alive() {
-        assert_eq!(alive(std::process::id(), None), Some(true));
-        let start = process_start(std::process::id());
-        assert_eq!(alive(std::process::id(), start.map(|s| s + 1)), Some(false));
-        let mut child = std::process::Command::new("true").spawn().unwrap();
-        let pid = child.id();
-        // Exited but not yet waited for: a zombie.
-        let t0 = std::time::Instant::now();
-        while process_stat(pid).is_some_and(|s| s.0 != 'Z')
-            && t0.elapsed() < std::time::Duration::from_secs(10)
-        {
-            std::thread::sleep(std::time::Duration::from_millis(5));
-        }
-        assert_eq!(alive(pid, None), Some(false));
-        child.wait().unwrap();
-        assert_eq!(alive(pid, None), Some(false));
     }
 
     #[test]
