@@ -11,6 +11,7 @@
 pub mod catalogue;
 pub mod comparison;
 pub mod job;
+mod load;
 pub mod spec;
 pub mod suite;
 pub mod summary;
