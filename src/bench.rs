@@ -161,6 +161,10 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
     let mut ev = crate::eval::Evaluator::new(&problem, study.scoring(), 1)
         .map_err(|e| e.to_string())?
         .with_journal(journal, Vec::new());
+    // One untimed run first, so that neither side pays for a cold cache.
+    if let Some(p) = pts.first() {
+        let _ = study.vehicle(p).map(|c| c.run(Maneuver::Turn));
+    }
     let (mut bare_total, mut evaluated_total, mut build_total) = (0.0, 0.0, 0.0);
     for (i, batch) in pts.chunks(10).enumerate() {
         let t = Instant::now();

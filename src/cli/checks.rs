@@ -37,10 +37,12 @@ pub fn bench(repeat: usize) -> anyhow::Result<()> {
         ));
     }
     s.push_str(&format!(
-        "  parallel efficiency on 2 threads: {:.1} %\n  evaluator overhead beyond the simulation (1 thread): {:.1} % (bare simulation {:.2} ms)\n",
+        "  parallel efficiency on 2 threads: {:.1} %\n  evaluator overhead beyond the simulation, same designs side by side in batches of ten (1 thread): {:.2} %\n    ({:.3} ms per design through the evaluator, {:.3} ms bare; building a design's vehicle {:.1} µs)\n",
         100.0 * t.efficiency(),
         100.0 * t.overhead(),
-        1e3 * t.bare_s
+        1e3 * t.evaluated_s,
+        1e3 * t.bare_s,
+        1e6 * t.build_s
     ));
     print!("{s}");
     Ok(())
