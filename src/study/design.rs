@@ -404,3 +404,109 @@ impl DesignSpace {
         self.encode(&values)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn space() -> DesignSpace {
+        let variables = vec![
+            Variable::Real {
+                name: "arm".into(),
+                key: "tendon.arm_radius_m".into(),
+                lower: 0.01,
+                upper: 0.03,
+                log: false,
+            },
+            Variable::Real {
+                name: "gain".into(),
+                key: "servo.kp".into(),
+                lower: 0.5,
+                upper: 400.0,
+                log: true,
+            },
+            Variable::Integer {
+                name: "joints".into(),
+                key: "tail.joints".into(),
+                lower: 4,
+                upper: 12,
+            },
+            Variable::Categorical {
+                name: "mode".into(),
+                key: "drive.mode".into(),
+                values: vec!["a".into(), "b".into(), "c".into()],
+            },
+        ];
+        DesignSpace::new(variables, vec![None; 4], &[]).unwrap()
+    }
+
+    #[test]
+    fn decoding_an_encoded_design_gives_it_back() {
+        let s = space();
+        for (arm, gain, joints, mode) in [
+            (0.01, 0.5, 4.0, 0),
+            (0.017, 3.3, 7.0, 2),
+            (0.03, 400.0, 12.0, 1),
+        ] {
+            let d = [
+                Decoded::Number(arm),
+                Decoded::Number(gain),
+                Decoded::Number(joints),
+                Decoded::Level(mode),
+            ];
+            let back = s.decode(&s.encode(&d));
+            let number = |x: Decoded| match x {
+                Decoded::Number(v) => v,
+                Decoded::Level(_) => f64::NAN,
+            };
+            // Reals to rounding (1e-12 relative), integers and levels exactly.
+            assert_relative_eq!(number(back[0]), arm, max_relative = 1e-12);
+            assert_relative_eq!(number(back[1]), gain, max_relative = 1e-12);
+            assert_eq!(back[2], d[2]);
+            assert_eq!(back[3], d[3]);
+        }
+    }
+
+    #[test]
+    fn encoding_a_decoded_point_lands_in_the_same_design() {
+        let s = space();
+        let sp = s.space();
+        assert_eq!((sp.continuous.len(), sp.categorical), (3, vec![3]));
+        for k in 0..50 {
+            let u = f64::from(k) / 49.0;
+            let p = Point {
+                unit: vec![u, 1.0 - u, (u * 7.3).fract()],
+                level: vec![k as usize % 3],
+            };
+            let q = s.encode(&s.decode(&p));
+            // The same design: reals to rounding, the integer and the level exactly (an
+            // integer gene moves to the middle of its cell).
+            let (dp, dq) = (s.decode(&p), s.decode(&q));
+            assert_eq!(dq[2..], dp[2..], "point {p:?}");
+            assert_relative_eq!(q.unit[0], p.unit[0], epsilon = 1e-12);
+            assert_relative_eq!(q.unit[1], p.unit[1], epsilon = 1e-12);
+        }
+        // Two points in one integer cell are one design.
+        let a = Point {
+            unit: vec![0.5, 0.5, 0.34],
+            level: vec![0],
+        };
+        let b = Point {
+            unit: vec![0.5, 0.5, 0.36],
+            level: vec![0],
+        };
+        assert_eq!(s.key(&a), s.key(&b));
+        let v = s.values(&a);
+        let num = |d: &DesignValue| match d {
+            DesignValue::Number(x) => *x,
+            DesignValue::Label(_) => f64::NAN,
+        };
+        assert_relative_eq!(num(&v[0]), 0.02, max_relative = 1e-12);
+        assert_relative_eq!(num(&v[1]), (0.5f64 * 400.0).sqrt(), max_relative = 1e-12);
+        assert_eq!(
+            v[2..],
+            [DesignValue::Number(7.0), DesignValue::Label("a".into())]
+        );
+    }
+}
