@@ -22,7 +22,7 @@ use super::sources::{check_finite, include_hull, non_finite, syntax, Source, Sou
 use super::{resolve_vehicle, PropellerFile, TendonFile, VehicleConfig, VehicleFile, VehicleKind};
 
 /// The kind of value a key holds in a vehicle file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ValueKind {
     /// A real number (an integer written for it is taken as that real).
     Float,
@@ -66,12 +66,8 @@ impl ValueKind {
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct KeyPath {
     path: String,
-    kind: ValueKindOrd,
+    kind: ValueKind,
 }
-
-/// [`ValueKind`] with an order, so that key paths sort by their text.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-struct ValueKindOrd(u8);
 
 impl KeyPath {
     /// The dotted path.
@@ -83,19 +79,13 @@ impl KeyPath {
     /// The kind of value the key holds.
     #[must_use]
     pub fn kind(&self) -> ValueKind {
-        [
-            ValueKind::Float,
-            ValueKind::Integer,
-            ValueKind::Text,
-            ValueKind::Bool,
-            ValueKind::Array,
-        ][usize::from(self.kind.0)]
+        self.kind
     }
 
     fn new(path: &str, kind: ValueKind) -> Self {
         Self {
             path: path.to_string(),
-            kind: ValueKindOrd(kind as u8),
+            kind,
         }
     }
 }
