@@ -223,3 +223,84 @@ fn a_propulsor_without_a_beat_runs_each_manoeuvre_once() {
         m.first_overshoot_deg.to_bits()
     );
 }
+
+/// The default vehicles run every manoeuvre without a validity warning: they run straight
+/// at zero steer, and their forward runs end steady.
+#[test]
+fn the_default_vehicles_raise_no_validity_warning() {
+    for name in ["tendon", "propeller"] {
+        let cfg = load(name);
+        for which in Maneuver::ALL {
+            let (m, _) = cfg.run(which).expect("manoeuvre runs");
+            assert!(
+                m.warnings().is_empty(),
+                "{name} {which:?}: {:?}",
+                m.warnings()
+            );
+        }
+    }
+}
+
+/// A servo horn 1° off centre makes the tendon vehicle turn during the straight approach:
+/// both the turning circle and the zig-zag say so (drift well above their 5° / 2° limits).
+#[test]
+fn a_heading_drift_during_the_approach_is_flagged() {
+    let cfg = VehicleConfig::load("tendon", &["drive.trim_deg=1".into()]).expect("loads");
+    for (which, limit) in [(Maneuver::Turn, 5.0), (Maneuver::Zigzag, 2.0)] {
+        let (m, _) = cfg.run(which).expect("manoeuvre runs");
+        let drift = metric(&m, "approach_heading_drift_deg");
+        assert!(drift > 4.0 * limit, "{which:?}: drift {drift}°");
+        let w = m.warnings();
+        assert_eq!(w.len(), 1, "{which:?}: {w:?}");
+        assert!(w[0].contains("during the straight approach"), "{}", w[0]);
+    }
+    // The trimmed vehicle's default counterpart drifts by less than a tenth of a degree.
+    let (m, _) = load("tendon").run(Maneuver::Zigzag).expect("runs");
+    assert!(metric(&m, "approach_heading_drift_deg") < 0.2);
+}
+
+/// A turn too short for 90° + one revolution is extended (up to `max_duration_s`) and gives
+/// the radius of a run that was long enough; with no room to extend it fails naming the key.
+#[test]
+fn a_short_turn_is_extended_to_a_full_steady_revolution() {
+    let full = load("tendon").run(Maneuver::Turn).expect("runs").0;
+    let short = VehicleConfig::load("tendon", &["maneuvers.turn.duration_s=40".into()])
+        .expect("loads")
+        .run(Maneuver::Turn)
+        .expect("extended run succeeds")
+        .0;
+    assert!(metric(&short, "duration_used_s") > 40.0);
+    // Both fit the circle to the last revolution of a steady turn: within 1 %.
+    assert_relative_eq!(
+        metric(&short, "steady_turn_radius_m"),
+        metric(&full, "steady_turn_radius_m"),
+        max_relative = 0.01
+    );
+    let capped = VehicleConfig::load(
+        "tendon",
+        &[
+            "maneuvers.turn.duration_s=40".into(),
+            "maneuvers.turn.max_duration_s=40".into(),
+        ],
+    )
+    .expect("loads");
+    let err = capped
+        .run(Maneuver::Turn)
+        .expect_err("cannot extend")
+        .to_string();
+    assert!(err.contains("maneuvers.turn.max_duration_s"), "{err}");
+    assert!(err.contains("turned only"), "{err}");
+}
+
+/// A metric that does not apply is undefined (NaN, a null with a reason), never 0: the
+/// propeller vehicle has no tail beat, so no servo amplitude in its forward run.
+#[test]
+fn a_metric_that_does_not_apply_is_undefined_not_zero() {
+    let (m, _) = load("propeller").run(Maneuver::Surge).expect("runs");
+    assert!(metric(&m, "servo_amplitude_deg").is_nan());
+    let reason =
+        robosalmon::maneuver::validity::undefined_reason(Maneuver::Surge, "servo_amplitude_deg");
+    assert!(reason.starts_with("does not apply"), "{reason}");
+    let (m, _) = load("tendon").run(Maneuver::Surge).expect("runs");
+    assert!(metric(&m, "servo_amplitude_deg") > 10.0);
+}

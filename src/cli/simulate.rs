@@ -41,5 +41,8 @@ pub fn simulate(
     }
     s.push_str(&format!("wrote {}\n", dir.display()));
     print!("{s}");
+    for w in metrics.warnings() {
+        eprintln!("warning: {w}");
+    }
     Ok(())
 }

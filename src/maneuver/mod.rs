@@ -19,6 +19,7 @@ pub mod signal;
 mod step;
 mod surge;
 mod turn;
+pub mod validity;
 mod zigzag;
 
 pub use metrics::MetricList;
@@ -111,6 +112,16 @@ impl ManeuverSettings {
                 self.turn.duration_s
             ),
         )?;
+        duration("maneuvers.turn.max_duration_s", self.turn.max_duration_s)?;
+        crate::error::check(
+            self.turn.max_duration_s >= self.turn.duration_s,
+            "maneuvers.turn.max_duration_s",
+            self.turn.max_duration_s,
+            &format!(
+                "must be at least maneuvers.turn.duration_s = {}",
+                self.turn.duration_s
+            ),
+        )?;
         duration("maneuvers.zigzag.approach_s", self.zigzag.approach_s)?;
         positive("maneuvers.zigzag.heading_deg", self.zigzag.heading_deg)?;
         crate::error::in_range(
@@ -158,6 +169,7 @@ impl ManeuverSettings {
         )?;
         sim.check_run("maneuvers.surge.duration_s", self.surge.duration_s)?;
         sim.check_run("maneuvers.turn.duration_s", self.turn.duration_s)?;
+        sim.check_run("maneuvers.turn.max_duration_s", self.turn.max_duration_s)?;
         sim.check_run("maneuvers.zigzag.duration_s", self.zigzag.duration_s)?;
         for (key, approach, duration) in [
             (
@@ -283,6 +295,23 @@ impl Metrics {
             Metrics::Zigzag(m) => m.list(),
         }
     }
+
+    /// The manoeuvre these metrics come from.
+    #[must_use]
+    pub fn maneuver(&self) -> Maneuver {
+        match self {
+            Metrics::Step(_) => Maneuver::Step,
+            Metrics::Surge(_) => Maneuver::Surge,
+            Metrics::Turn(_) => Maneuver::Turn,
+            Metrics::Zigzag(_) => Maneuver::Zigzag,
+        }
+    }
+
+    /// The validity warnings of these metrics ([`validity`]).
+    #[must_use]
+    pub fn warnings(&self) -> Vec<String> {
+        validity::warnings(self.maneuver(), &self.list())
+    }
 }
 
 /// Largest |current| in a record (A).
@@ -349,6 +378,27 @@ pub fn run<V: Vehicle>(
             (Metrics::Zigzag(a), t)
         }
     })
+}
+
+/// Heading drift of the straight approach that ends at sample `i_exec` (°): the largest
+/// |change| of the cycle-averaged heading over the approach's second half, measured from its
+/// value at the half-way sample. The first half is left out because a vehicle starting from
+/// rest takes up a constant heading offset in its first beats (the first tail stroke goes one
+/// way); what invalidates a manoeuvre is a heading still changing when it starts. Only
+/// samples whose one-beat window ends before the execute count.
+pub(crate) fn approach_drift_deg(traj: &Trajectory, w: usize, i_exec: usize) -> f64 {
+    let psi: Vec<f64> = traj.eta.iter().map(|e| e[5]).collect();
+    let avg = centred_mean(&psi, w);
+    let end = i_exec.saturating_sub(w / 2).min(avg.len());
+    let start = (i_exec / 2).min(end.saturating_sub(1));
+    let Some(&p0) = avg.get(start) else {
+        return f64::NAN;
+    };
+    avg[start..end]
+        .iter()
+        .map(|p| (p - p0).abs())
+        .fold(0.0, f64::max)
+        .to_degrees()
 }
 
 /// Cycle-averaged heading relative to its value at `i_exec` (rad).

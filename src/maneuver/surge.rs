@@ -44,8 +44,9 @@ pub struct SurgeMetrics {
     pub mean_power_w: f64,
     /// Cost of transport P / (m g U) (–).
     pub cost_of_transport: f64,
-    /// Relative change of the cycle-averaged speed between the last two windows (–): a check
-    /// that the run was long enough.
+    /// Relative change of the speed between the last two windows, (ū_last − ū_previous) /
+    /// ū_last (–): a check that the run was long enough to be steady (a warning above 1 %,
+    /// [`crate::maneuver::validity`]).
     pub steady_drift: f64,
     /// Largest main-motor current, sampled at the vehicle step (A): the start-up transient.
     /// A transient shorter than the step is missed, so it is not step-converged (it changes by
@@ -55,7 +56,8 @@ pub struct SurgeMetrics {
     /// continuous rating.
     pub steady_current_a: f64,
     /// Largest |servo angle| over the final window (°): the tail-beat amplitude the servo
-    /// actually reaches (≈ 0 for the propeller vehicle's rudder servo).
+    /// actually reaches. Not defined (NaN, "does not apply") for a propulsor without a beat:
+    /// the propeller vehicle's rudder servo does not move in a straight run.
     pub servo_amplitude_deg: f64,
 }
 }
@@ -106,11 +108,15 @@ pub fn surge<V: Vehicle>(
                 .map(|c| c.current_a.abs())
                 .sum::<f64>()
                 / win as f64,
-            servo_amplitude_deg: traj.channels[n - win..]
-                .iter()
-                .map(|c| c.servo_rad.abs())
-                .fold(0.0, f64::max)
-                .to_degrees(),
+            servo_amplitude_deg: if v.oscillation_period_s(1.0).is_some() {
+                traj.channels[n - win..]
+                    .iter()
+                    .map(|c| c.servo_rad.abs())
+                    .fold(0.0, f64::max)
+                    .to_degrees()
+            } else {
+                f64::NAN
+            },
         },
         traj,
     ))

@@ -1,16 +1,17 @@
 //! The turning circle (Seed Fig. 9; IMO MSC.137(76); docs/model.md §8.1).
 
 use super::metrics::define_metrics;
-use super::phases::{execute_delays_s, mean_by, over_phases};
+use super::phases::{execute_delays_s, mean_by, over_phases, range_by};
 use super::signal::{centred_mean, first_crossing, kasa_circle_fit, mean, sample_at};
-use super::{heading_change, period_samples, too_short};
+use super::{approach_drift_deg, heading_change, period_samples, too_short};
 use crate::error::SimError;
 use crate::model::vehicle::{Input, Vehicle};
 use crate::sim::{simulate, SimSettings, Trajectory};
 use serde::{Deserialize, Serialize};
 
 /// Turning-circle settings (`[maneuvers.turn]`): the straight approach at full throttle,
-/// then full steer until the end of the run.
+/// then full steer until the end of the run. A run that has not turned 90° plus one full
+/// revolution by `duration_s` is extended, up to `max_duration_s`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TurnSettings {
@@ -18,6 +19,10 @@ pub struct TurnSettings {
     pub approach_s: f64,
     /// Whole run, approach included (s).
     pub duration_s: f64,
+    /// Longest run the turn may be extended to when the vehicle has not completed 90° plus
+    /// one steady revolution by `duration_s` (s); past it the manoeuvre fails with the
+    /// heading change reached.
+    pub max_duration_s: f64,
 }
 
 impl Default for TurnSettings {
@@ -25,6 +30,7 @@ impl Default for TurnSettings {
         Self {
             approach_s: 30.0,
             duration_s: 90.0,
+            max_duration_s: 300.0,
         }
     }
 }
@@ -48,6 +54,14 @@ pub struct TurnMetrics {
     pub steady_yaw_rate_deg_s: f64,
     /// Mean drift angle atan2(v, u) in the steady turn (°).
     pub drift_angle_deg: f64,
+    /// Largest |change| of the cycle-averaged heading over the second half of the straight
+    /// approach (°; the first half holds the start-up offset): a
+    /// validity check (a warning above 5°, [`crate::maneuver::validity`]).
+    pub approach_heading_drift_deg: f64,
+    /// Run length actually simulated, approach included (s): more than
+    /// `maneuvers.turn.duration_s` when the run was extended to complete 90° plus one
+    /// revolution.
+    pub duration_used_s: f64,
 }
 }
 
@@ -70,6 +84,7 @@ pub fn turning_circle<V: Vehicle>(
             &TurnSettings {
                 approach_s: s.approach_s + d,
                 duration_s: s.duration_s + d,
+                max_duration_s: s.max_duration_s + d,
             },
         )
     })?;
@@ -83,6 +98,8 @@ pub fn turning_circle<V: Vehicle>(
             steady_turn_speed_m_s: mean_by(&runs, |m| m.steady_turn_speed_m_s),
             steady_yaw_rate_deg_s: mean_by(&runs, |m| m.steady_yaw_rate_deg_s),
             drift_angle_deg: mean_by(&runs, |m| m.drift_angle_deg),
+            approach_heading_drift_deg: range_by(&runs, |m| m.approach_heading_drift_deg).1,
+            duration_used_s: mean_by(&runs, |m| m.duration_used_s),
         },
         traj,
     ))
@@ -98,16 +115,39 @@ pub fn turning_circle_once<V: Vehicle>(
     s: &TurnSettings,
 ) -> Result<(TurnMetrics, Trajectory), SimError> {
     let approach = s.approach_s;
-    let traj = simulate(v, sim, s.duration_s, |t, _, _| Input {
-        throttle: 1.0,
-        steer: if t < approach { 0.0 } else { 1.0 },
-        servo_rad: None,
-        switch: None,
-    })?;
     let w = period_samples(v, sim);
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let needed = 2.0 * std::f64::consts::PI + half_pi;
+    let mut duration = s.duration_s;
+    let (traj, i_exec, dpsi, sign) = loop {
+        let traj = simulate(v, sim, duration, |t, _, _| Input {
+            throttle: 1.0,
+            steer: if t < approach { 0.0 } else { 1.0 },
+            servo_rad: None,
+            switch: None,
+        })?;
+        let i_exec = traj.t_s.partition_point(|&x| x < approach);
+        let dpsi = heading_change(&traj, w, i_exec);
+        let last = dpsi.last().copied().unwrap_or(0.0);
+        let sign = if last >= 0.0 { 1.0 } else { -1.0 };
+        let total = sign * last;
+        if total >= needed {
+            break (traj, i_exec, dpsi, sign);
+        }
+        if duration >= s.max_duration_s {
+            return Err(too_short(
+                "maneuvers.turn.max_duration_s",
+                s.max_duration_s,
+                &format!(
+                    "the vehicle turned only {:.0}° in the {:.0} s after the execute; the steady radius needs 90° + one revolution",
+                    total.to_degrees(),
+                    duration - approach
+                ),
+            ));
+        }
+        duration = extended_duration(duration, approach, total, needed, s.max_duration_s);
+    };
     let t = &traj.t_s;
-    let i_exec = t.partition_point(|&x| x < approach);
-    let dpsi = heading_change(&traj, w, i_exec);
     let x: Vec<f64> = traj.eta.iter().map(|e| e[0]).collect();
     let y: Vec<f64> = traj.eta.iter().map(|e| e[1]).collect();
     let psi0 = sample_at(
@@ -122,21 +162,8 @@ pub fn turning_circle_once<V: Vehicle>(
     let across = |tq: f64| {
         -(sample_at(t, &x, tq) - x0) * psi0.sin() + (sample_at(t, &y, tq) - y0) * psi0.cos()
     };
-    let sign = if dpsi.last().copied().unwrap_or(0.0) >= 0.0 {
-        1.0
-    } else {
-        -1.0
-    };
     let sdpsi: Vec<f64> = dpsi.iter().map(|d| sign * d).collect();
-    let half_pi = std::f64::consts::FRAC_PI_2;
     let total = sdpsi.last().copied().unwrap_or(0.0);
-    if total < 2.0 * std::f64::consts::PI + half_pi {
-        return Err(too_short(
-            "maneuvers.turn.duration_s",
-            s.duration_s,
-            &format!("the vehicle turned only {:.0}° after the execute; the steady radius needs 90° + one revolution", total.to_degrees()),
-        ));
-    }
     let t90 = first_crossing(t, &sdpsi, half_pi, i_exec, true).unwrap_or(f64::NAN);
     let t180 = first_crossing(t, &sdpsi, 2.0 * half_pi, i_exec, true).unwrap_or(f64::NAN);
     // The last full revolution of (cycle-averaged) heading, trimmed to whole beat periods.
@@ -165,7 +192,22 @@ pub fn turning_circle_once<V: Vehicle>(
             steady_turn_speed_m_s: u_bar,
             steady_yaw_rate_deg_s: r_bar.to_degrees(),
             drift_angle_deg: mean(&drift).to_degrees(),
+            approach_heading_drift_deg: approach_drift_deg(&traj, w, i_exec),
+            duration_used_s: duration,
         },
         traj,
     ))
+}
+
+/// The next run length of a turn that turned only `total` (rad) of the `needed` heading change
+/// in `duration_s` (s): the time the mean turn rate since the execute needs, with a 20 %
+/// margin, at least 1.5 × the current run after the approach, at most `max_s`.
+fn extended_duration(duration_s: f64, approach_s: f64, total: f64, needed: f64, max_s: f64) -> f64 {
+    let turning = duration_s - approach_s;
+    let factor = if total > 0.0 {
+        (1.2 * needed / total).max(1.5)
+    } else {
+        f64::INFINITY
+    };
+    (approach_s + factor * turning).min(max_s)
 }

@@ -2,7 +2,7 @@
 
 use super::metrics::define_metrics;
 use super::phases::{execute_delays_s, mean_by, over_phases, range_by};
-use super::{heading_change, period_samples, too_short};
+use super::{approach_drift_deg, heading_change, period_samples, too_short};
 use crate::error::SimError;
 use crate::model::vehicle::{Input, Vehicle};
 use crate::sim::{simulate, SimSettings, Trajectory};
@@ -40,9 +40,15 @@ pub struct ZigzagMetrics {
     pub first_overshoot_deg: f64,
     /// First overshoot, 100 × angle / switch heading (%).
     pub first_overshoot_pct: f64,
-    /// Second overshoot angle (°).
+    /// Second overshoot angle (°): how far the cycle-averaged heading passes −ψ_s after the
+    /// third execute. It can be slightly negative: the on-board trigger (a causal one-beat
+    /// mean advanced by r̄ T/2, exact in a steady turn) fires a little early while the yaw
+    /// rate is still changing, and a vehicle that checks its yaw quickly then turns back
+    /// before the centred average reaches −ψ_s. A negative value is an overshoot smaller
+    /// than that trigger error, i.e. about zero.
     pub second_overshoot_deg: f64,
-    /// Second overshoot (%).
+    /// Second overshoot, 100 × angle / switch heading (%; can be slightly negative, see
+    /// `second_overshoot_deg`).
     pub second_overshoot_pct: f64,
     /// Smallest first overshoot over the execute phases (°).
     pub first_overshoot_deg_min: f64,
@@ -62,6 +68,11 @@ pub struct ZigzagMetrics {
     pub time_to_check_yaw_s: f64,
     /// First to third execute (s).
     pub period_s: f64,
+    /// Largest |change| of the cycle-averaged heading over the second half of the straight
+    /// approach (the first half holds the start-up offset), the worst over the execute
+    /// phases (°): a validity check (a warning above 2°,
+    /// [`crate::maneuver::validity`]).
+    pub approach_heading_drift_deg: f64,
 }
 }
 
@@ -110,6 +121,7 @@ pub fn zigzag<V: Vehicle>(
             initial_turning_time_s: mean_by(&runs, |m| m.initial_turning_time_s),
             time_to_check_yaw_s: mean_by(&runs, |m| m.time_to_check_yaw_s),
             period_s: mean_by(&runs, |m| m.period_s),
+            approach_heading_drift_deg: range_by(&runs, |m| m.approach_heading_drift_deg).1,
         },
         traj,
     ))
@@ -244,6 +256,7 @@ pub fn zigzag_once<V: Vehicle>(
             initial_turning_time_s: executes[1] - executes[0],
             time_to_check_yaw_s: t_peak - executes[1],
             period_s: executes[2] - executes[0],
+            approach_heading_drift_deg: approach_drift_deg(&traj, w, i_exec),
         },
         traj,
     ))

@@ -49,6 +49,12 @@ pub struct TendonDrive {
     pub amplitude_deg: f64,
     /// Servo-arm centreline offset at full steer (degrees).
     pub max_offset_deg: f64,
+    /// Servo-arm neutral error (degrees): a constant centreline offset added to every
+    /// command, as a servo horn centred one spline tooth off gives. 0 for a vehicle trimmed
+    /// to run straight; the zig-zag and turn validity checks see a non-zero trim as a heading
+    /// drift during the approach.
+    #[serde(default)]
+    pub trim_deg: f64,
 }
 
 /// Everything that defines a tendon-drive vehicle.
@@ -96,6 +102,7 @@ pub struct TendonVehicle {
     pub tail_drag_kg_per_m: f64,
     amplitude_rad: f64,
     max_offset_rad: f64,
+    trim_rad: f64,
 }
 
 /// Strips of the tail (one per link, depth tapering root → peduncle) and of the fin (depth
@@ -184,6 +191,12 @@ impl TendonVehicleParams {
             0.0,
             self.servo.travel_limit_deg,
         )?;
+        in_range(
+            "drive.trim_deg",
+            self.drive.trim_deg,
+            -self.drive.max_offset_deg,
+            self.drive.max_offset_deg,
+        )?;
         let root_x_m = -self.hull.semi_major_m;
         let strips = tail_strips(&self.tail, self.thrust.lighthill_beta, root_x_m);
         let parts: Vec<PartMass> = self.parts.values().copied().collect();
@@ -209,6 +222,7 @@ impl TendonVehicleParams {
             tail_drag_kg_per_m: 0.5 * rho * self.thrust.tail_skin_friction_coefficient * wetted_m2,
             amplitude_rad: self.drive.amplitude_deg.to_radians(),
             max_offset_rad: self.drive.max_offset_deg.to_radians(),
+            trim_rad: self.drive.trim_deg.to_radians(),
         })
     }
 }
@@ -230,7 +244,7 @@ impl TendonVehicle {
         if let Some(a) = input.servo_rad {
             return a;
         }
-        let offset = input.steer_at(t_s).clamp(-1.0, 1.0) * self.max_offset_rad;
+        let offset = input.steer_at(t_s).clamp(-1.0, 1.0) * self.max_offset_rad + self.trim_rad;
         let amp = self
             .amplitude_rad
             .min(self.servo.travel_limit_rad - offset.abs())

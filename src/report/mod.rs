@@ -57,6 +57,17 @@ pub fn metrics_json(cfg: &VehicleConfig, which: Maneuver, metrics: &Metrics) -> 
             )
         })
         .collect();
+    let undefined: serde_json::Map<String, serde_json::Value> = metrics
+        .list()
+        .into_iter()
+        .filter(|(_, v)| !v.is_finite())
+        .map(|(k, _)| {
+            (
+                k.to_string(),
+                serde_json::json!(crate::maneuver::validity::undefined_reason(which, k)),
+            )
+        })
+        .collect();
     serde_json::json!({
         "vehicle": cfg.name,
         "vehicle_file": cfg.path.display().to_string(),
@@ -65,6 +76,8 @@ pub fn metrics_json(cfg: &VehicleConfig, which: Maneuver, metrics: &Metrics) -> 
         "dt_fast_s": cfg.sim.dt_fast_s,
         "dt_vehicle_s": cfg.sim.dt_vehicle_s,
         "metrics": m,
+        "undefined": undefined,
+        "warnings": metrics.warnings(),
     })
 }
 
