@@ -215,3 +215,47 @@ fn bad_identification_studies_are_one_line_errors() {
     let e = bad(&GOOD.replace("u_m_s = {", "u_mph = {"));
     assert!(e.contains("`channels.u_mph`: unknown channel"), "{e}");
 }
+
+/// The fit's goodness-of-fit checks: data of the fitted model with the stated noise raise
+/// none; a stated σ ten times too small gives χ²/ν ≈ 100 and says so; data from a vehicle
+/// whose hull drag differs from the model's (a structural error β cannot absorb) give
+/// correlated residuals and say that too.
+#[test]
+fn a_fit_that_cannot_explain_its_data_is_flagged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fit_with = |truth: &VehicleConfig, sigma: f64| {
+        let runs = synth(truth, &cheap_plan(), 5, 1.0).unwrap();
+        std::fs::write(tmp.path().join("runs.csv"), runs_csv(&runs)).unwrap();
+        let id =
+            Identification::from_text(&tmp.path().join("fit.toml"), &study_text(sigma)).unwrap();
+        let f = fit(&id).unwrap();
+        (f.uncertainty.s2, f.warnings)
+    };
+    let misfit = |w: &[String]| {
+        w.iter()
+            .filter(|x| x.starts_with("χ²/ν") || x.starts_with("residuals are not white"))
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    let (s2, w) = fit_with(&truth(), 0.01);
+    assert!((0.7..1.3).contains(&s2), "χ²/ν = {s2}");
+    assert!(misfit(&w).is_empty(), "{w:?}");
+    let (s2, w) = fit_with(&truth(), 0.001);
+    assert!(s2 > 50.0, "χ²/ν = {s2}");
+    assert!(misfit(&w).iter().any(|x| x.contains("is above")), "{w:?}");
+    let draggy = VehicleConfig::load(
+        "tendon",
+        &[
+            format!("thrust.lighthill_beta={TRUE_BETA}"),
+            "hull.surge_drag_coefficient=0.4".into(),
+        ],
+    )
+    .unwrap();
+    let (_, w) = fit_with(&draggy, 0.01);
+    assert!(
+        misfit(&w)
+            .iter()
+            .any(|x| x.starts_with("residuals are not white")),
+        "{w:?}"
+    );
+}

@@ -327,3 +327,62 @@ fn the_calibrated_defaults_reach_the_seeds_numbers_and_findings() {
     assert_eq!(orderings.len(), 5);
     assert!(orderings.iter().all(|(_, holds)| *holds), "{orderings:?}");
 }
+
+/// A study warns about results not to take at face value: a best design on a bound (surge
+/// speed grows with fin span, so its maximum lies at the upper end of the range searched),
+/// and failures above 5 % (here the designs whose turn may not be extended far enough to
+/// complete a revolution fail).
+#[test]
+fn a_study_flags_a_best_design_at_a_bound_and_a_high_failure_rate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("s.toml");
+    std::fs::write(
+        &file,
+        r#"name = "bounds"
+vehicle = "tendon"
+seed = 1
+budget = 24
+set = ["maneuvers.turn.duration_s=40", "maneuvers.execute_phases=1"]
+maneuvers = ["surge", "turn"]
+on_failure = "worst"
+[[variables]]
+key = "tail.fin_span_m"
+lower = 0.06
+upper = 0.10
+[[variables]]
+key = "maneuvers.turn.max_duration_s"
+lower = 40
+upper = 200
+[[objectives]]
+metric = "surge.steady_surge_speed_m_s"
+goal = "maximise"
+[optimiser]
+method = "particle_swarm"
+"#,
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let o = robosalmon(&[
+        "run",
+        &file.to_string_lossy(),
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let w = summary(&out)["warnings"].clone();
+    let w: Vec<String> = serde_json::from_value(w).unwrap();
+    assert!(
+        w.iter()
+            .any(|x| x.contains("tail.fin_span_m") && x.contains("upper bound")),
+        "{w:?}\n{stdout}"
+    );
+    assert!(
+        w.iter()
+            .any(|x| x.contains("evaluations") && x.contains("maneuver_failed")),
+        "{w:?}"
+    );
+    assert!(
+        stdout.contains("warning: best design: tail.fin_span_m"),
+        "{stdout}"
+    );
+}

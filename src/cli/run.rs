@@ -235,6 +235,9 @@ fn outcome(study: &Study, res: &study::StudyResult, out: &Path) -> String {
     for n in &res.notes {
         s.push_str(&format!("note: {n}\n"));
     }
+    for w in robosalmon::study::checks::warnings(study, res) {
+        s.push_str(&format!("warning: {w}\n"));
+    }
     s.push_str(&format!("wrote {}\n", out.display()));
     s
 }

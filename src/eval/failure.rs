@@ -84,6 +84,21 @@ pub enum FailureClass {
     Other,
 }
 
+impl FailureClass {
+    /// The class's name in study files and tables (`invalid_design`, `diverged`, …).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::InvalidDesign => "invalid_design",
+            Self::Diverged => "diverged",
+            Self::TimeLimit => "time_limit",
+            Self::ManeuverFailed => "maneuver_failed",
+            Self::MetricUndefined => "metric_undefined",
+            Self::Other => "other",
+        }
+    }
+}
+
 impl EvalFailure {
     /// A simulation error of `maneuver` on vehicle `vehicle`, by its class.
     #[must_use]

@@ -72,7 +72,7 @@ pub struct FitResult {
     pub best: LmResult,
     /// Covariance, standard errors, 95 % intervals and correlations of the best fit.
     pub uncertainty: Uncertainty,
-    /// Warnings about identifiability.
+    /// Warnings about identifiability and goodness of fit ([`super::goodness`]).
     pub warnings: Vec<String>,
     /// Cost of each start (initial first), before refinement.
     pub start_costs: Vec<f64>,
@@ -183,7 +183,9 @@ pub fn fit_with(
     }
     let best = best.ok_or("every start failed to simulate")?;
     let unc = uncertainty(&best, &spans);
-    let warnings = identifiability_warnings(&id.file.parameters, &best, &unc, &spans);
+    let mut warnings = identifiability_warnings(&id.file.parameters, &best, &unc, &spans);
+    let blocks = id.residual_blocks(&best.theta)?;
+    warnings.extend(super::goodness::warnings(unc.s2, unc.dof, &blocks));
     let mut profiles = Vec::new();
     for key in &id.file.profile {
         let k = id

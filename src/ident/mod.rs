@@ -21,6 +21,7 @@
 
 pub mod data;
 mod fit;
+pub mod goodness;
 pub mod linear;
 mod lm;
 pub mod model;

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::data::{self, Channel, Run};
+use super::goodness::ResidualBlock;
 use super::model;
 use crate::config::{data_dir, Assignment, VehicleConfig};
 use crate::error::LoadError;
@@ -514,25 +515,43 @@ impl Identification {
         Ok(out)
     }
 
-    /// Weighted residuals (data then priors) at `theta`.
+    /// The weighted data residuals (model − measured) / σ at `theta`, one block per run and
+    /// fitted channel, in data order.
     ///
     /// # Errors
     /// As [`Identification::simulate`].
-    pub fn residuals(&self, theta: &[f64]) -> Result<Vec<f64>, String> {
+    pub fn residual_blocks(&self, theta: &[f64]) -> Result<Vec<ResidualBlock>, String> {
         let sim = self.simulate(theta)?;
-        let mut r = Vec::new();
+        let mut out = Vec::new();
         for (run, m) in self.runs.iter().zip(&sim) {
             for &(c, sd) in &self.channels {
                 let (Some(meas), Some(model)) = (run.measured.get(&c), m.get(&c)) else {
                     continue;
                 };
-                r.extend(
-                    meas.iter()
+                out.push(ResidualBlock {
+                    run: run.id.clone(),
+                    channel: c,
+                    r: meas
+                        .iter()
                         .zip(model)
-                        .map(|(y, f)| model::residual(c, *f, *y) / sd),
-                );
+                        .map(|(y, f)| model::residual(c, *f, *y) / sd)
+                        .collect(),
+                });
             }
         }
+        Ok(out)
+    }
+
+    /// Weighted residuals (data then priors) at `theta`.
+    ///
+    /// # Errors
+    /// As [`Identification::simulate`].
+    pub fn residuals(&self, theta: &[f64]) -> Result<Vec<f64>, String> {
+        let mut r: Vec<f64> = self
+            .residual_blocks(theta)?
+            .into_iter()
+            .flat_map(|b| b.r)
+            .collect();
         for (p, x) in self.file.parameters.iter().zip(theta) {
             if let (Some(mu), Some(sd)) = (p.prior_mean, p.prior_sd) {
                 r.push((x - mu) / sd);

@@ -315,10 +315,12 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
     }
     if sum.warnings.is_empty() {
         doc.push(Block::Para(
-            "No identifiability warnings (bounds, |ρ| > 0.95, ill-conditioning, SE ≥ |θ|).".into(),
+            "No identifiability or goodness-of-fit warnings (bounds, |ρ| > 0.95, ill-conditioning, SE ≥ |θ|; χ²/ν within 1 ± 3√(2/ν); white residuals: |ρ₁| ≤ 3/√n and runs-test |z| ≤ 3 in every run channel).".into(),
         ));
     } else {
-        doc.push(Block::Para("Identifiability warnings:".into()));
+        doc.push(Block::Para(
+            "Identifiability and goodness-of-fit warnings:".into(),
+        ));
         doc.push(Block::List(sum.warnings.clone()));
     }
     if let FirstEstimate::Estimate {

@@ -446,6 +446,10 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
         doc.push(Block::Para(sum.description.clone()));
     }
     doc.push(run_table(&sum));
+    if !sum.warnings.is_empty() {
+        doc.push(Block::Heading(2, "Warnings".into()));
+        doc.push(Block::List(sum.warnings.clone()));
+    }
     if !layout.objectives.is_empty() || !layout.constraints.is_empty() {
         doc.push(scoring_table(layout));
     }

@@ -9,6 +9,7 @@
 //! journal to the exact point where it stopped.
 
 pub mod catalogue;
+pub mod checks;
 pub mod comparison;
 pub mod job;
 mod load;

@@ -282,6 +282,10 @@ pub struct StudySummary {
     pub threads: usize,
     /// Wall-clock time of this run (s).
     pub wall_time_s: f64,
+    /// What the results should not be taken at face value for ([`super::checks`]): a best
+    /// design at a bound or infeasible, many failures, manoeuvre validity warnings.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 impl StudySummary {
@@ -375,6 +379,7 @@ impl StudySummary {
             study: study.file.name.clone(),
             threads: res.threads,
             wall_time_s: res.wall_s,
+            warnings: super::checks::warnings(study, res),
         }
     }
 }
