@@ -6,8 +6,13 @@
 //! Colours are fixed per series index ([`PALETTE`]) unless a series names its own, so a report
 //! can give one vehicle the same colour in every figure; [`REFERENCE`] is the grey of commands
 //! and reference lines.
+//!
+//! Text is drawn with the embedded DejaVu Sans (`fonts/DejaVuSans.ttf`, licence in
+//! `fonts/LICENSE`) through plotters' pure-Rust `ab_glyph` renderer, registered once as
+//! FAMILY before the first figure: no system font library is needed to build or run.
 
 use std::path::Path;
+use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -165,7 +170,7 @@ fn draw_chart<DB: DrawingBackend>(
     let ((x0, x1), (y0, y1)) = bounds(fig);
     let width = area.dim_in_pixel().0 as usize;
     let mut chart = ChartBuilder::on(area)
-        .caption(fig.title, ("sans-serif", caption_px))
+        .caption(fig.title, (FAMILY, caption_px))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(70)
@@ -174,7 +179,7 @@ fn draw_chart<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(fig.x_label)
         .y_desc(fig.y_label)
-        .label_style(("sans-serif", 14))
+        .label_style((FAMILY, 14))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
     for (k, s) in fig.series.iter().enumerate() {
@@ -222,7 +227,7 @@ fn draw_chart<DB: DrawingBackend>(
             .position(legend_corner(fig, (x0, x1), (y0, y1)))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .label_font(("sans-serif", 14))
+            .label_font((FAMILY, 14))
             .draw()?;
     }
     Ok(())
@@ -266,10 +271,32 @@ fn draw<DB: DrawingBackend>(
     root.present()
 }
 
+/// DejaVu Sans 2.37 (Bitstream Vera licence, see `fonts/LICENSE`).
+static SANS: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
+
+/// The font family every figure uses.
+const FAMILY: &str = "sans-serif";
+
+/// Registers the embedded font for [`FAMILY`] (once per process).
+///
+/// # Errors
+/// The embedded font does not parse (not expected: the bytes are fixed at build time).
+fn register_fonts() -> Result<(), String> {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    let ok = *DONE
+        .get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, SANS).is_ok());
+    if ok {
+        Ok(())
+    } else {
+        Err("the embedded font DejaVuSans.ttf does not parse".into())
+    }
+}
+
 /// Draws with `$draw(&root)` into `<stem>.png` and `<stem>.svg` in `$dir` and evaluates to the
 /// SVG text.
 macro_rules! render_both {
     ($dir:expr, $stem:expr, $size:expr, $draw:expr) => {{
+        register_fonts()?;
         let png = $dir.join(format!("{}.png", $stem));
         let svg_path = $dir.join(format!("{}.svg", $stem));
         {
@@ -300,7 +327,7 @@ fn draw_panels<DB: DrawingBackend>(
     figs: &[Figure<'_>],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
-    let root = root.titled(title, ("sans-serif", 22))?;
+    let root = root.titled(title, (FAMILY, 22))?;
     for (area, fig) in root.split_evenly((figs.len().max(1), 1)).iter().zip(figs) {
         draw_chart(area, fig, 16)?;
     }
@@ -364,7 +391,7 @@ fn draw_parallel<DB: DrawingBackend>(
         .collect();
     let norm = |j: usize, v: f64| (v - ranges[j].0) / (ranges[j].1 - ranges[j].0);
     let mut chart = ChartBuilder::on(root)
-        .caption(p.title, ("sans-serif", 22))
+        .caption(p.title, (FAMILY, 22))
         .margin(20)
         .margin_left(40)
         .margin_right(40)
@@ -424,7 +451,7 @@ fn draw_parallel<DB: DrawingBackend>(
             )))?;
         }
     }
-    let font = ("sans-serif", 12).into_font();
+    let font = (FAMILY, 12).into_font();
     for (j, name) in p.axes.iter().enumerate() {
         let x = j as f64;
         let (px, py_top) = chart.backend_coord(&(x, 1.0));
@@ -474,7 +501,7 @@ fn draw_matrix<DB: DrawingBackend>(
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     root.fill(&WHITE)?;
     let n = labels.len();
-    let root = root.titled(title, ("sans-serif", 22))?;
+    let root = root.titled(title, (FAMILY, 22))?;
     let (w, h) = root.dim_in_pixel();
     let left = 230;
     let cell = ((w as i32 - left - 20).min(h as i32 - 40) / n.max(1) as i32).max(10);
@@ -482,7 +509,7 @@ fn draw_matrix<DB: DrawingBackend>(
         root.draw(&Text::new(
             labels[i].clone(),
             (10, 20 + cell * i as i32 + cell / 2 - 7),
-            ("sans-serif", 14),
+            (FAMILY, 14),
         ))?;
         for (j, &v) in row.iter().enumerate() {
             // Blue (−1) through white (0) to red (+1).
@@ -510,7 +537,7 @@ fn draw_matrix<DB: DrawingBackend>(
             root.draw(&Text::new(
                 text,
                 (x0 + cell / 2 - 14, y0 + cell / 2 - 7),
-                ("sans-serif", 14),
+                (FAMILY, 14),
             ))?;
         }
     }
@@ -535,6 +562,22 @@ pub fn render_matrix(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_embedded_font_draws_text_into_a_bitmap() {
+        register_fonts().unwrap();
+        let (w, h) = (200u32, 60u32);
+        let mut buf = vec![255u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+            root.draw(&Text::new("Hg 0.5 m/s", (10, 20), (FAMILY, 24)))
+                .unwrap();
+            root.present().unwrap();
+        }
+        // Glyphs leave dark pixels; without a font plotters would fail or draw nothing.
+        let dark = buf.chunks(3).filter(|p| p[0] < 128).count();
+        assert!(dark > 100, "{dark} dark pixels");
+    }
 
     #[test]
     fn decimation_keeps_the_envelope_and_order() {
