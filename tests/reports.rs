@@ -290,6 +290,49 @@ fn every_study_kind_writes_a_report_that_rebuilds_from_its_tables() {
                 assert!(html.contains("design variable"));
             }
             "hydro_sweep" => assert!(html.contains("μ*")),
+            "pareto_speed_turning" => {
+                // Scatter (no coloured line joins the front), readable metric names with
+                // units, coloured by the third objective with its scale, the compromise marked.
+                for (stem, x, y, colour) in [
+                    (
+                        "pareto",
+                        "steady surge speed (m/s)",
+                        "steady turn radius (m)",
+                        "mean power (W)",
+                    ),
+                    (
+                        "pareto_0_2",
+                        "steady surge speed (m/s)",
+                        "mean power (W)",
+                        "steady turn radius (m)",
+                    ),
+                    (
+                        "pareto_1_2",
+                        "steady turn radius (m)",
+                        "mean power (W)",
+                        "steady surge speed (m/s)",
+                    ),
+                ] {
+                    let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+                    let texts: Vec<String> = svg_texts(&svg).into_iter().map(|t| t.2).collect();
+                    for want in [x, y, colour, "chosen compromise", "non-dominated"] {
+                        assert!(
+                            texts.iter().any(|t| t == want),
+                            "{stem}: no {want:?} in {texts:?}"
+                        );
+                    }
+                    assert!(
+                        svg.split("<polyline")
+                            .skip(1)
+                            .all(|p| p.contains("stroke=\"#000000\"")),
+                        "{stem}: a coloured line"
+                    );
+                }
+                // Real units and signs: the speeds on the axis are positive m/s.
+                let svg = std::fs::read_to_string(out.join("pareto.svg")).unwrap();
+                let (xt, _) = ticks(&svg);
+                assert!(xt.iter().all(|t| t.1 > 0.0 && t.1 < 2.0), "{xt:?}");
+            }
             "fit_surge" => {
                 assert!(html.contains("95 % interval (profile)"));
                 let r = row(&html, "thrust.lighthill_beta");
@@ -349,4 +392,106 @@ fn report_and_comparison_files_reject_bad_input_in_one_line() {
         !o.status.success() && err.contains("cmp.toml:3") && err.contains("loop"),
         "{err}"
     );
+}
+
+/// The SVG's text elements: (x, y, text), in document order.
+fn svg_texts(svg: &str) -> Vec<(f64, f64, String)> {
+    svg.split("<text ")
+        .skip(1)
+        .filter_map(|t| {
+            let (head, rest) = t.split_once('>')?;
+            let head = format!(" {head}");
+            let attr = |name: &str| -> Option<f64> {
+                let v = head.split(&format!(" {name}=\"")).nth(1)?;
+                v.split('"').next()?.parse().ok()
+            };
+            let body = rest.split("</text>").next()?.trim();
+            Some((attr("x")?, attr("y")?, body.to_string()))
+        })
+        .collect()
+}
+
+/// Tick labels: (pixel position along the axis, value).
+type Ticks = Vec<(f64, f64)>;
+
+/// The numeric tick labels of the x axis (the largest group sharing one y) and of the y
+/// axis (the largest group sharing one x): (pixel position along the axis, value).
+fn ticks(svg: &str) -> (Ticks, Ticks) {
+    let nums: Vec<(f64, f64, f64)> = svg_texts(svg)
+        .into_iter()
+        .filter_map(|(x, y, t)| t.parse::<f64>().ok().map(|v| (x, y, v)))
+        .collect();
+    let group = |key: fn(&(f64, f64, f64)) -> f64, along: fn(&(f64, f64, f64)) -> f64| {
+        let mut best: Vec<(f64, f64)> = Vec::new();
+        for p in &nums {
+            let g: Vec<(f64, f64)> = nums
+                .iter()
+                .filter(|q| (key(q) - key(p)).abs() < 0.5)
+                .map(|q| (along(q), q.2))
+                .collect();
+            if g.len() > best.len() {
+                best = g;
+            }
+        }
+        best
+    };
+    (group(|p| p.1, |p| p.0), group(|p| p.0, |p| p.1))
+}
+
+#[test]
+fn comparison_figures_frame_the_circles_average_the_heading_and_caption_the_settings() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("seed");
+    let o = out.to_string_lossy().into_owned();
+    run_ok(&["run", &study("seed_comparison"), "--out", &o]);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    // Fig. 9: framed on the circles (not the 30 s approach from the origin), equal scales.
+    let svg = std::fs::read_to_string(out.join("fig09_turning_circle.svg")).unwrap();
+    let (xt, yt) = ticks(&svg);
+    assert!(xt.len() >= 3 && yt.len() >= 3, "{xt:?} {yt:?}");
+    let radius: f64 = row(&html, "turn.steady_turn_radius_m")
+        .iter()
+        .take(2)
+        .map(|c| c.parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    let span = |t: &[(f64, f64)]| {
+        let v = t.iter().map(|p| p.1);
+        v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
+    };
+    // The circles' extent is at least a diameter; the shown ticks stay within twice it.
+    for (axis, t) in [("east", &xt), ("north", &yt)] {
+        assert!(
+            span(t) <= 2.0 * 2.0 * radius,
+            "{axis} ticks {t:?}, radius {radius}"
+        );
+    }
+    // Pixels per metre along x and along y agree (y pixels grow downwards).
+    let scale = |t: &[(f64, f64)]| {
+        let (a, b) = (t[0], t[t.len() - 1]);
+        ((b.0 - a.0) / (b.1 - a.1)).abs()
+    };
+    let (sx, sy) = (scale(&xt), scale(&yt));
+    assert!(
+        (sx - sy).abs() <= 0.03 * sx,
+        "{sx} vs {sy} px/m: {xt:?} {yt:?}"
+    );
+    // Fig. 10: the cycle-averaged heading over the raw one (light), the switching headings
+    // from the vehicles' settings (±20° about the averaged heading at the first execute).
+    let svg = std::fs::read_to_string(out.join("fig10_zigzag.svg")).unwrap();
+    assert!(svg.contains("switching heading"));
+    assert_eq!(
+        svg.matches("opacity=\"0.35\"").count(),
+        2,
+        "one raw line per vehicle"
+    );
+    assert!(html.contains("20/20 zig-zag after a straight approach of 30 s"));
+    assert!(html.contains("±20° about the averaged heading at the first execute"));
+    // Captions from the settings: the tail-beat frequency, the motor voltage, the rudder.
+    assert!(html.contains("tendon drive: 1 Hz tail beat / propeller: 12 V on the propeller motor"));
+    assert!(html.contains("propeller: 20° of rudder"));
+    assert!(html.contains("Servo response to ±30° steps"));
+    // Print resolution: the PNG is twice the SVG in each direction.
+    let png = std::fs::read(out.join("fig10_zigzag.png")).unwrap();
+    let dim = |k: usize| u32::from_be_bytes(png[k..k + 4].try_into().unwrap());
+    assert_eq!((dim(16), dim(20)), (1600, 1200));
 }

@@ -139,11 +139,18 @@ fn seed_tables(s: &Stored, doc: &mut Doc) {
 }
 
 /// The sections of a comparison report: the Seed's numbers (when asked), the figures, the
-/// metrics table, the run settings and the parameters with provenance.
+/// metrics table, the run settings and the parameters with provenance; `data` is the folder
+/// the comparison is stored in, `dir` the one the figures are rendered into.
 ///
 /// # Errors
 /// A [`ReportError`] naming the figure that could not be drawn.
-pub fn sections(dir: &Path, s: &Stored, df: &DataFrame, doc: &mut Doc) -> Result<(), ReportError> {
+pub fn sections(
+    dir: &Path,
+    data: &Path,
+    s: &Stored,
+    df: &DataFrame,
+    doc: &mut Doc,
+) -> Result<(), ReportError> {
     if s.seed_reference {
         doc.push(Block::Heading(2, "Against the Seed".into()));
         doc.push(Block::Para("The Seed (Watts, McGookin & Macauley) gives two pairs of numbers, the steady turning radius and the 20/20 zig-zag overshoot, and orderings between the vehicles; its overshoot percentages are read as 100 × overshoot angle / 20° (docs/model.md §8.2). The tendon-drive vehicle's turn and zig-zag metrics are means over execute instants spread evenly over one tail beat (their range is shown); a number is reached when the model comes within the stated tolerance, and a number that is not reached is given with the best the joint calibration could reach for it inside the stated ranges.".into()));
@@ -159,7 +166,7 @@ pub fn sections(dir: &Path, s: &Stored, df: &DataFrame, doc: &mut Doc) -> Result
             .collect::<Vec<_>>()
             .join(", ")
     )));
-    figures::add(dir, s, df, doc).map_err(|e| werr(dir, e))?;
+    figures::add(dir, data, s, df, doc).map_err(|e| werr(dir, e))?;
     doc.push(Block::Heading(2, "Metrics".into()));
     let first = &s.vehicles[0];
     for &m in &s.maneuvers {
@@ -410,7 +417,7 @@ pub fn embed(dir: &Path, heading: &str, doc: &mut Doc) -> Result<(), ReportError
     }
     doc.push(Block::Heading(2, heading.into()));
     let (s, traces) = load(&sub)?;
-    sections(dir, &s, &traces, doc)
+    sections(dir, &sub, &s, &traces, doc)
 }
 
 fn maneuver_title(m: Maneuver) -> &'static str {
@@ -438,7 +445,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
         s.maneuvers.len(),
         s.model_version
     )));
-    sections(dir, &s, &df, &mut doc)?;
+    sections(dir, dir, &s, &df, &mut doc)?;
     super::write_doc(dir, &doc)?;
     Ok(doc)
 }

@@ -8,7 +8,7 @@ use polars::prelude::*;
 
 use super::compare::{self, Entry, Setup};
 use super::doc::{num, sig, Block, Doc};
-use super::plots::{render, render_matrix, Figure, Series, REFERENCE};
+use super::plots::{render, render_matrix, Figure, Matrix, Series, REFERENCE};
 use super::study::f64_column;
 use super::table::{write_csv, write_parquet};
 use super::{werr, write_doc, ReportError};
@@ -383,6 +383,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
                         dashed: false,
                         markers: true,
                         color: Some(0),
+                        ..Default::default()
                     },
                     Series {
                         label: "fitted model",
@@ -391,9 +392,11 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
                         dashed: false,
                         markers: false,
                         color: Some(1),
+                        ..Default::default()
                     },
                 ],
                 equal_aspect: false,
+                ..Default::default()
             },
             dir,
             &stem,
@@ -407,9 +410,9 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
         let stem = format!("residual_{}_{c}", r.replace(['.', ' '], "_"));
         let svg = render(
             &Figure {
-                title: &format!("{r}: residual of {label}"),
+                title: &format!("{r}: residual of {c} in stated σ"),
                 x_label: "t (s)",
-                y_label: "(model − measured) / σ",
+                y_label: "residual / σ  ((model − measured) / σ, dimensionless)",
                 series: vec![Series {
                     label: "",
                     x: &tx,
@@ -417,8 +420,10 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
                     dashed: false,
                     markers: true,
                     color: Some(0),
+                    ..Default::default()
                 }],
                 equal_aspect: false,
+                ..Default::default()
             },
             dir,
             &stem,
@@ -430,8 +435,18 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
     let labels: Vec<String> = sum.parameters.iter().map(|p| p.key.clone()).collect();
     let corr = &sum.correlation;
     if !labels.is_empty() && corr.len() == labels.len() {
-        let svg = render_matrix("parameter correlations", &labels, corr, dir, "correlation")
-            .map_err(e)?;
+        let svg = render_matrix(
+            &Matrix {
+                title: "parameter correlations",
+                rows: &labels,
+                cols: &labels,
+                values: corr,
+                scale_label: "correlation ρ",
+            },
+            dir,
+            "correlation",
+        )
+        .map_err(e)?;
         doc.push(Block::Figure { stem: "correlation".into(), svg, caption: "Correlations of the estimates (from s²(JᵀJ)⁻¹): |ρ| > 0.95 means the data constrain a combination, not each parameter.".into() });
     }
     for p in &sum.profiles {
@@ -451,6 +466,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
                         dashed: false,
                         markers: false,
                         color: Some(0),
+                        ..Default::default()
                     },
                     Series {
                         label: "95 % (3.84)",
@@ -459,9 +475,11 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
                         dashed: true,
                         markers: false,
                         color: Some(REFERENCE),
+                        ..Default::default()
                     },
                 ],
                 equal_aspect: false,
+                ..Default::default()
             },
             dir,
             &stem,

@@ -9,7 +9,10 @@ use polars::prelude::*;
 
 use super::f64_column;
 use crate::report::doc::{num, Block, Doc};
-use crate::report::plots::{render, render_panels, render_parallel, Figure, Parallel, Series};
+use crate::report::plots::{
+    quantity_label, render, render_panels, render_parallel, ColourBar, Figure, Parallel, Series,
+    REFERENCE,
+};
 use crate::report::{werr, ReportError};
 use crate::study::summary::StudySummary;
 
@@ -61,18 +64,25 @@ pub(super) fn add(
         |stem: String, svg: String, caption: String| doc.push(Block::Figure { stem, svg, caption });
     let e = |x: String| werr(dir, x);
     if kind != "doe" && method != "nsga2" {
-        let x: Vec<f64> = f64_column(df, "index").iter().map(|i| i + 1.0).collect();
+        // Successful evaluations only: a failed one's penalty cost would flatten the rest.
+        let index = f64_column(df, "index");
         let cost = f64_column(df, "cost");
+        let x: Vec<f64> = ok.iter().map(|&i| index[i] + 1.0).collect();
+        let y: Vec<f64> = ok.iter().map(|&i| cost[i]).collect();
         let mut b = f64::INFINITY;
-        let running: Vec<f64> = cost
+        let running: Vec<f64> = y
             .iter()
             .map(|&c| {
-                if c < b {
-                    b = c;
-                }
+                b = b.min(c);
                 b
             })
             .collect();
+        let finite = || y.iter().copied().filter(|c| c.is_finite());
+        let (lo, hi) = (
+            finite().fold(f64::INFINITY, f64::min),
+            finite().fold(f64::NEG_INFINITY, f64::max),
+        );
+        let log_y = lo > 0.0 && hi / lo > 100.0;
         let svg = render(
             &Figure {
                 title: &format!("{name}: convergence ({method})"),
@@ -80,44 +90,47 @@ pub(super) fn add(
                 y_label: "cost (weighted, scaled objectives + penalty)",
                 series: vec![
                     Series {
-                        label: "each evaluation",
+                        label: "each successful evaluation",
                         x: &x,
-                        y: &cost,
-                        dashed: false,
+                        y: &y,
                         markers: true,
                         color: Some(0),
+                        ..Default::default()
                     },
                     Series {
                         label: "best so far",
                         x: &x,
                         y: &running,
-                        dashed: false,
-                        markers: false,
                         color: Some(1),
+                        ..Default::default()
                     },
                 ],
-                equal_aspect: false,
+                log_y,
+                ..Default::default()
             },
             dir,
             "convergence",
         )
         .map_err(e)?;
-        fig("convergence".into(), svg, "Cost of each evaluation (the weighted, scaled objectives plus the constraint penalty) and the best so far.".into());
+        let failed = first.len() - ok.len();
+        fig("convergence".into(), svg, format!("Cost of each successful evaluation (the weighted, scaled objectives plus the constraint penalty) and the best so far{}{}.", if log_y { ", on a logarithmic axis (the costs span more than two decades)" } else { "" }, if failed > 0 { format!("; {failed} failed evaluations (penalty cost) are left out") } else { String::new() }));
     }
     if method == "nsga2" && objectives.len() >= 2 {
         let pareto = f64_column(df, "pareto");
         let m: Vec<String> = objectives.iter().map(|o| o.metric.clone()).collect();
-        let pairs: Vec<(usize, usize)> = if m.len() >= 3 {
-            vec![(0, 1), (0, 2), (1, 2)]
+        let labels: Vec<String> = m.iter().map(|x| quantity_label(x)).collect();
+        // (x objective, y objective, colouring objective)
+        let panels: Vec<(usize, usize, Option<usize>)> = if m.len() >= 3 {
+            vec![(0, 1, Some(2)), (0, 2, Some(1)), (1, 2, Some(0))]
         } else {
-            vec![(0, 1)]
+            vec![(0, 1, None)]
         };
-        for (a, b) in pairs {
+        let front: Vec<usize> = ok.iter().copied().filter(|&i| pareto[i] > 0.5).collect();
+        let chosen: Vec<usize> = best_row.into_iter().collect();
+        let pick = |rows: &[usize], c: &[f64]| rows.iter().map(|&i| c[i]).collect::<Vec<f64>>();
+        for (a, b, c) in panels {
             let (ca, cb) = (f64_column(df, &m[a]), f64_column(df, &m[b]));
-            let pick = |rows: &[usize], c: &[f64]| rows.iter().map(|&i| c[i]).collect::<Vec<f64>>();
-            let mut front: Vec<usize> = (0..df.height()).filter(|&i| pareto[i] > 0.5).collect();
-            front.sort_by(|&p, &q| ca[p].total_cmp(&ca[q]));
-            let chosen: Vec<usize> = best_row.into_iter().collect();
+            let third = c.map(|c| pick(&front, &f64_column(df, &m[c])));
             let (ax, ay, fx, fy, bx, by) = (
                 pick(&ok, &ca),
                 pick(&ok, &cb),
@@ -126,6 +139,26 @@ pub(super) fn add(
                 pick(&chosen, &ca),
                 pick(&chosen, &cb),
             );
+            let colour_bar = third.as_ref().map(|v| {
+                let lo = v
+                    .iter()
+                    .copied()
+                    .filter(|x| x.is_finite())
+                    .fold(f64::INFINITY, f64::min);
+                let hi = v
+                    .iter()
+                    .copied()
+                    .filter(|x| x.is_finite())
+                    .fold(f64::NEG_INFINITY, f64::max);
+                ColourBar {
+                    label: c.map_or("", |c| labels[c].as_str()),
+                    range: if lo < hi {
+                        (lo, hi)
+                    } else {
+                        (lo - 0.5, lo + 0.5)
+                    },
+                }
+            });
             let stem = if (a, b) == (0, 1) {
                 "pareto".to_string()
             } else {
@@ -134,41 +167,46 @@ pub(super) fn add(
             let svg = render(
                 &Figure {
                     title: &format!("{name}: Pareto front"),
-                    x_label: &m[a],
-                    y_label: &m[b],
+                    x_label: &labels[a],
+                    y_label: &labels[b],
                     series: vec![
                         Series {
-                            label: "evaluated",
+                            label: "dominated",
                             x: &ax,
                             y: &ay,
-                            dashed: false,
                             markers: true,
-                            color: Some(0),
+                            color: Some(REFERENCE),
+                            ..Default::default()
                         },
                         Series {
-                            label: "Pareto front",
+                            label: "non-dominated",
                             x: &fx,
                             y: &fy,
-                            dashed: false,
-                            markers: false,
-                            color: Some(1),
+                            markers: true,
+                            color: Some(0),
+                            values: third.as_deref(),
+                            ..Default::default()
                         },
                         Series {
                             label: "chosen compromise",
                             x: &bx,
                             y: &by,
-                            dashed: false,
-                            markers: true,
-                            color: Some(2),
+                            color: Some(1),
+                            big: true,
+                            ..Default::default()
                         },
                     ],
-                    equal_aspect: false,
+                    colour_bar,
+                    ..Default::default()
                 },
                 dir,
                 &stem,
             )
             .map_err(e)?;
-            fig(stem, svg, format!("Feasible evaluations in `{}` against `{}`, the non-dominated front over all objectives (projected), and the chosen compromise (nearest the ideal point).", m[a], m[b]));
+            let colour = c.map_or(String::new(), |c| {
+                format!(", coloured by `{}` (scale at the right)", m[c])
+            });
+            fig(stem, svg, format!("`{}` against `{}` in their own units and signs: every feasible evaluation (grey), the designs non-dominated over all objectives{colour}, and the chosen compromise (large diamond; nearest the ideal point).", m[b], m[a]));
         }
     }
     // Parallel coordinates over the continuous variables and the objectives (DOE: responses).
@@ -229,8 +267,10 @@ pub(super) fn add(
                         dashed: false,
                         markers: true,
                         color: Some(0),
+                        ..Default::default()
                     }],
                     equal_aspect: false,
+                    ..Default::default()
                 })
                 .collect();
             if figs.is_empty() {
@@ -279,6 +319,7 @@ pub(super) fn add(
                         dashed: false,
                         markers: true,
                         color: Some(k),
+                        ..Default::default()
                     })
                     .collect();
                 let stem = format!("morris_{}", stem_of(resp));
@@ -289,6 +330,7 @@ pub(super) fn add(
                         y_label: "σ (spread of effects: interaction or non-linearity)",
                         series,
                         equal_aspect: false,
+                        ..Default::default()
                     },
                     dir,
                     &stem,
