@@ -245,6 +245,15 @@ pub fn read_text(path: &std::path::Path) -> Result<String, LoadError> {
         path: path.to_path_buf(),
         source,
     };
+    if let Some(text) = crate::defaults::embedded(path) {
+        return Ok(text.to_string());
+    }
+    if crate::defaults::is_embedded(path) {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::NotFound,
+            "no embedded default of that name",
+        )));
+    }
     let meta = std::fs::metadata(path).map_err(io)?;
     if meta.is_dir() {
         return Err(io(std::io::Error::other("is a folder, not a file")));

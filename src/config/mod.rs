@@ -3,8 +3,8 @@
 //! A vehicle file is TOML with `kind = "tendon"` or `kind = "propeller"`, the component tables
 //! of that vehicle, a `[sim]` table (the two step sizes) and an optional `[maneuvers]` table.
 //! Every table rejects unknown keys. Angles are written in degrees (`*_deg`) and converted to
-//! radians once, when the model is built. Relative paths (the propeller table) are relative to
-//! the vehicle file.
+//! radians once, when the model is built. Relative paths (the hull file, the propeller table)
+//! are relative to the vehicle file, then found as [`crate::defaults`] says.
 //!
 //! The hull is shared by construction: a vehicle file names a hull file (`hull =
 //! "../hulls/robosalmon.toml"`, relative to the vehicle file) instead of holding a `[hull]`
@@ -204,28 +204,26 @@ pub struct VehicleConfig {
     pub spec: VehicleSpec,
 }
 
-/// The folder of shipped data: `$ROBOSALMON_DATA`, else `./data`, else the crate's `data/`.
-#[must_use]
-pub fn data_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("ROBOSALMON_DATA") {
-        return PathBuf::from(d);
-    }
-    let local = PathBuf::from("data");
-    if local.join("vehicles").is_dir() {
-        return local;
-    }
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/data"))
-}
-
-/// Resolves `tendon`, `propeller` (the shipped defaults) or a path.
+/// Where a vehicle named on the command line or in a study is: `tendon` / `propeller` are
+/// `data/vehicles/<name>.toml` of the current folder, else the embedded defaults; any other
+/// name is a path (see [`crate::defaults`] for the order).
 #[must_use]
 pub fn resolve_vehicle(name_or_path: &str) -> PathBuf {
-    match name_or_path {
-        "tendon" | "propeller" => data_dir()
-            .join("vehicles")
-            .join(format!("{name_or_path}.toml")),
-        p => PathBuf::from(p),
+    let shipped = crate::defaults::shipped_vehicle(name_or_path);
+    crate::defaults::locate(None, shipped.as_deref().unwrap_or(name_or_path))
+}
+
+/// A vehicle as a study, comparison or identification file in the folder `dir` names it: a
+/// shipped name as it is (for [`resolve_vehicle`]), else found from `dir` as
+/// [`crate::defaults`] says.
+#[must_use]
+pub fn vehicle_named_in(dir: &Path, name: &str) -> String {
+    if crate::defaults::shipped_vehicle(name).is_some() {
+        return name.to_string();
     }
+    crate::defaults::locate(Some(dir), name)
+        .to_string_lossy()
+        .into_owned()
 }
 
 impl VehicleConfig {

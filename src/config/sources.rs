@@ -155,32 +155,6 @@ impl Sources {
     }
 }
 
-/// `data/vehicles/../hulls/x.toml` → `data/hulls/x.toml`, for messages, where that is the
-/// same file (no symbolic link in between); else the path as joined.
-fn tidy(joined: PathBuf) -> PathBuf {
-    let mut normal = PathBuf::new();
-    for c in joined.components() {
-        match c {
-            std::path::Component::ParentDir
-                if normal
-                    .components()
-                    .next_back()
-                    .is_some_and(|l| matches!(l, std::path::Component::Normal(_))) =>
-            {
-                normal.pop();
-            }
-            other => normal.push(other),
-        }
-    }
-    if normal.canonicalize().ok().is_some()
-        && normal.canonicalize().ok() == joined.canonicalize().ok()
-    {
-        normal
-    } else {
-        joined
-    }
-}
-
 /// Replaces `hull = "file.toml"` by the hull file's table (its annotations prefixed `hull.`).
 pub(crate) fn include_hull(
     tree: &mut toml::Table,
@@ -190,12 +164,7 @@ pub(crate) fn include_hull(
     let Some(toml::Value::String(rel)) = tree.get("hull").cloned() else {
         return Ok(None);
     };
-    let dir = vehicle.parent().map(Path::to_path_buf).unwrap_or_default();
-    let path = tidy(if Path::new(&rel).is_absolute() {
-        PathBuf::from(&rel)
-    } else {
-        dir.join(&rel)
-    });
+    let path = crate::defaults::locate(vehicle.parent(), &rel);
     let text = crate::error::read_text(&path)?;
     let text = text.as_str();
     let mut table: toml::Table = toml::from_str(text).map_err(|e| syntax(&path, text, &e))?;

@@ -519,14 +519,8 @@ fn set(tree: &mut toml::Table, a: &Assignment) -> Result<(), String> {
 fn load_table(vehicle: &Path, tree: &mut toml::Table) -> Result<Arc<PropellerTable>, LoadError> {
     let named = provenance::value_at(tree, "propulsion.table")
         .and_then(toml::Value::as_str)
-        .map(PathBuf::from)
         .unwrap_or_default();
-    let dir = vehicle.parent().map(Path::to_path_buf).unwrap_or_default();
-    let path = if named.is_absolute() {
-        named
-    } else {
-        dir.join(named)
-    };
+    let path = crate::defaults::locate(vehicle.parent(), named);
     let table = PropellerTable::load(&path)?;
     let canonical = std::fs::canonicalize(&path).unwrap_or(path);
     if let Some(slot) = tree

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::data::{self, Channel, Run};
 use super::model;
-use crate::config::{data_dir, Assignment, VehicleConfig};
+use crate::config::{Assignment, VehicleConfig};
 use crate::error::LoadError;
 use crate::error::SpecError;
 
@@ -241,10 +241,7 @@ impl Identification {
             }
         }
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let vehicle_arg = match file.vehicle.as_str() {
-            "tendon" | "propeller" => file.vehicle.clone(),
-            p => dir.join(p).to_string_lossy().into_owned(),
-        };
+        let vehicle_arg = crate::config::vehicle_named_in(&dir, &file.vehicle);
         let baseline = VehicleConfig::load(&vehicle_arg, &file.set)?;
         let tree: toml::Table = baseline.tree().clone();
         let mut initial = Vec::new();
@@ -370,18 +367,15 @@ impl Identification {
         let mut runs = Vec::new();
         let mut dropped = 0;
         for (i, d) in file.data.iter().enumerate() {
-            let local = dir.join(d);
-            let p = if local.is_file() {
-                local
-            } else {
-                data_dir().join(d)
-            };
-            if !p.is_file() {
+            let p = crate::defaults::locate(Some(&dir), d);
+            if !p.is_file() && crate::defaults::embedded(&p).is_none() {
                 return Err(err(
                     "data",
                     0,
                     format!("data[{i}]"),
-                    format!("no file `{d}` beside the study or in the data folder"),
+                    format!(
+                        "no file `{d}` beside the study, in ./data or among the embedded defaults"
+                    ),
                 ));
             }
             let ds = data::load(&p, file.drop_invalid || drop_invalid)?;

@@ -54,7 +54,7 @@ pub fn write_identification(
     let (fitted, table) = cfg.portable_toml(Some("propeller_table.csv"));
     if let Some(t) = table {
         let dst = dir.join("propeller_table.csv");
-        std::fs::copy(&t, &dst).map_err(|e| err(&dst, e))?;
+        crate::defaults::copy(&t, &dst).map_err(|e| err(&dst, e))?;
     }
     let mut head = format!(
         "# Fitted by identification study `{}` (95 % intervals from the Jacobian).\n",

@@ -284,7 +284,7 @@ fn prepare(study: &Study, opts: &RunOptions, output: &mut Output) -> Result<Prep
         let (text, source) = m.cfg.portable_toml(Some(&table));
         if let Some(src) = source {
             let dst = out.join(&table);
-            std::fs::copy(&src, &dst).map_err(io_err(&dst))?;
+            crate::defaults::copy(&src, &dst).map_err(io_err(&dst))?;
         }
         let head = format!(
             "# Baseline vehicle{} of study `{}` (study overrides applied, defaults filled in).\n",

@@ -120,11 +120,7 @@ pub fn load_file(path: &Path, text: &str) -> Result<(Setup, Vec<Entry>, PathBuf)
     );
     let mut bases = Vec::new();
     for v in &f.vehicles {
-        let arg = match v.file.as_str() {
-            "tendon" | "propeller" => v.file.clone(),
-            p if Path::new(p).is_absolute() => p.to_string(),
-            p => dir.join(p).to_string_lossy().into_owned(),
-        };
+        let arg = crate::config::vehicle_named_in(&dir, &v.file);
         let tree: toml::Table = VehicleConfig::load(&arg, &[])?.tree().clone();
         bases.push((arg, tree));
     }

@@ -253,7 +253,7 @@ fn parameters(e: &Entry) -> Result<Vec<StoredParameter>, CompareError> {
     let notes = e
         .provenance_file
         .as_ref()
-        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|p| crate::error::read_text(p).ok())
         .map(|t| provenance(&t))
         .unwrap_or_default();
     Ok(flat

@@ -5,7 +5,6 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use super::variables::{applies, Entry};
-use crate::config::data_dir;
 use crate::study::catalogue::Catalogue;
 use crate::study::spec::{Member, SpecError, Variable, VariableSpec};
 
@@ -44,12 +43,7 @@ impl Entry<'_, '_> {
         let Some(cat) = &v.catalogue else {
             return Err(self.err("type", "catalogue", "missing catalogue file".into()));
         };
-        let local = self.cx.dir().join(cat);
-        let cpath = if local.is_file() {
-            local
-        } else {
-            data_dir().join(cat)
-        };
+        let cpath = crate::defaults::locate(Some(&self.cx.dir()), cat);
         let c = Catalogue::load(&cpath)?;
         if v.set.is_empty() {
             return Err(self.err(

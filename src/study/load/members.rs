@@ -2,8 +2,6 @@
 //! from a shipped name or a file beside the study, with the study's `set` and then its own
 //! applied.
 
-use std::path::Path;
-
 use super::Ctx;
 use crate::config::VehicleSpec;
 use crate::error::LoadError;
@@ -69,7 +67,7 @@ impl Ctx<'_> {
     /// Loads vehicle `i` of the study and applies the study's `set`, then its own: each parsed
     /// against the vehicle's spec, so an unknown key fails here, at its line of the study file.
     fn member(&self, file: &StudyFile, i: usize, m: &MemberSpec) -> Result<Member, SpecError> {
-        let spec = VehicleSpec::load(&self.resolve(&m.file))?;
+        let spec = VehicleSpec::load(&crate::config::vehicle_named_in(&self.dir(), &m.file))?;
         let mut design = Vec::new();
         for (j, s) in file.set.iter().chain(&m.set).enumerate() {
             let own = j >= file.set.len();
@@ -92,15 +90,5 @@ impl Ctx<'_> {
             label: m.label.clone(),
             cfg: spec.build(&design)?,
         })
-    }
-
-    /// A vehicle as the study names it: a shipped name as it is, an absolute path as it is,
-    /// else a path relative to the study file.
-    fn resolve(&self, v: &str) -> String {
-        match v {
-            "tendon" | "propeller" => v.to_string(),
-            p if Path::new(p).is_absolute() => p.to_string(),
-            p => self.dir().join(p).to_string_lossy().into_owned(),
-        }
     }
 }
