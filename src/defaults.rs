@@ -192,6 +192,90 @@ pub fn copy(src: &Path, dst: &Path) -> std::io::Result<()> {
     }
 }
 
+/// Why `init` wrote nothing.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum InitError {
+    /// A file it would write is already there (or something that is not a folder is where a
+    /// folder must be).
+    #[error("{}: already exists; init never overwrites a file (nothing was written)", .0.display())]
+    Exists(PathBuf),
+    /// A file or folder could not be made; what was written before is removed again.
+    #[error("{}: cannot write: {source} (nothing was kept)", path.display())]
+    Write {
+        /// The file or folder.
+        path: PathBuf,
+        /// The operating-system error.
+        source: std::io::Error,
+    },
+}
+
+/// Writes every embedded file ([`FILES`]) under `dir` (`dir/data/…`, `dir/studies/…`) for
+/// editing, and returns their paths. All or nothing: every target is checked before the first
+/// is written, a file is created only where none is (never overwritten, even by a race), and
+/// after a failed write the files and folders made so far are removed again.
+///
+/// # Errors
+/// [`InitError::Exists`] naming the first file in the way; [`InitError::Write`].
+pub fn init(dir: &Path) -> Result<Vec<PathBuf>, InitError> {
+    for (name, _) in FILES {
+        let target = dir.join(name);
+        if target.symlink_metadata().is_ok() {
+            return Err(InitError::Exists(target));
+        }
+        if let Some(blocker) = target
+            .ancestors()
+            .skip(1)
+            .find(|a| a.symlink_metadata().is_ok_and(|m| !m.is_dir()))
+        {
+            return Err(InitError::Exists(blocker.to_path_buf()));
+        }
+    }
+    let mut made_dirs: Vec<PathBuf> = Vec::new();
+    let mut written: Vec<PathBuf> = Vec::new();
+    let result = FILES.iter().try_for_each(|(name, text)| {
+        let target = dir.join(name);
+        let fail = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| InitError::Write { path, source }
+        };
+        if let Some(parent) = target.parent() {
+            let missing: Vec<PathBuf> = parent
+                .ancestors()
+                .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+                .map(Path::to_path_buf)
+                .collect();
+            std::fs::create_dir_all(parent).map_err(fail(parent))?;
+            made_dirs.extend(missing.into_iter().rev());
+        }
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&target)
+            .map_err(|e| {
+                if e.kind() == std::io::ErrorKind::AlreadyExists {
+                    InitError::Exists(target.clone())
+                } else {
+                    fail(&target)(e)
+                }
+            })?;
+        written.push(target.clone());
+        std::io::Write::write_all(&mut f, text.as_bytes()).map_err(fail(&target))
+    });
+    match result {
+        Ok(()) => Ok(written),
+        Err(e) => {
+            for p in written.iter().rev() {
+                let _ = std::fs::remove_file(p);
+            }
+            for d in made_dirs.iter().rev() {
+                let _ = std::fs::remove_dir(d);
+            }
+            Err(e)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -209,6 +293,24 @@ mod tests {
                 assert!(FILES.iter().any(|(n, _)| *n == name), "{name} not embedded");
             }
         }
+    }
+
+    #[test]
+    fn init_writes_every_file_once_and_refuses_to_overwrite_any() {
+        let d = tempfile::tempdir().unwrap();
+        let dir = d.path().join("project");
+        let written = init(&dir).unwrap();
+        assert_eq!(written.len(), FILES.len());
+        assert!(matches!(init(&dir), Err(InitError::Exists(_))));
+        let other = d.path().join("other");
+        let tendon = other.join("data/vehicles/tendon.toml");
+        std::fs::create_dir_all(tendon.parent().unwrap()).unwrap();
+        std::fs::write(&tendon, "edited").unwrap();
+        let e = init(&other).unwrap_err().to_string();
+        assert!(e.contains("tendon.toml: already exists"), "{e}");
+        assert!(!other.join("data/README.md").exists(), "nothing written");
+        assert!(!other.join("studies").exists(), "no folder made");
+        assert_eq!(std::fs::read_to_string(&tendon).unwrap(), "edited");
     }
 
     #[test]

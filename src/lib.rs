@@ -22,6 +22,7 @@ pub mod ident;
 pub mod maneuver;
 pub mod math;
 pub mod model;
+pub mod names;
 pub mod optim;
 pub mod outdir;
 pub mod provenance;

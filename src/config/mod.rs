@@ -18,6 +18,7 @@
 //! Errors name the file (the hull file for hull keys) and, where known, the line; validation
 //! errors name the key path and the value.
 
+pub mod keys;
 mod sources;
 pub mod spec;
 
@@ -42,6 +43,7 @@ use crate::model::tendon_vehicle::{
 };
 use crate::provenance::{self, Annotation};
 use crate::sim::{SimSettings, Trajectory};
+pub use keys::{Key, Stated};
 pub use sources::leaves;
 pub use spec::{Assignment, KeyPath, ValueKind, VehicleSpec};
 

@@ -85,6 +85,11 @@ impl Source {
     pub(crate) fn line(&self, key: &str) -> usize {
         provenance::line_of_key(&self.lines, key)
     }
+
+    /// The line that writes `key` itself (not its table), if the file writes it.
+    fn writes(&self, key: &str) -> Option<usize> {
+        self.lines.get(key).copied()
+    }
 }
 
 /// The vehicle file and the hull file it includes: which one states a key.
@@ -106,6 +111,18 @@ impl Sources {
             (Some(h), Some(rest)) => (&h.path, h.line(rest)),
             (Some(h), None) if key == "hull" => (&h.path, 1),
             _ => (&self.vehicle.path, self.vehicle.line(key)),
+        }
+    }
+
+    /// The file and line that write the value of `key` (`None`: the file leaves it to its
+    /// default).
+    pub(crate) fn stated(&self, key: &str) -> Option<(&Path, usize)> {
+        match (&self.hull, key.strip_prefix("hull.")) {
+            (Some(h), Some(rest)) => h.writes(rest).map(|l| (h.path.as_path(), l)),
+            _ => self
+                .vehicle
+                .writes(key)
+                .map(|l| (self.vehicle.path.as_path(), l)),
         }
     }
 

@@ -183,6 +183,15 @@ impl VehicleSpec {
     /// One-line [`LoadError`]s naming the file, line or key, and value.
     pub fn load(name_or_path: &str) -> Result<Self, LoadError> {
         let path = resolve_vehicle(name_or_path);
+        if crate::defaults::embedded(&path).is_none() && path.symlink_metadata().is_err() {
+            return Err(LoadError::Io {
+                path,
+                source: std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    "no such file; a vehicle is `tendon`, `propeller` or a vehicle file",
+                ),
+            });
+        }
         let text = crate::error::read_text(&path)?;
         Self::from_text(&path, &text)
     }
@@ -280,6 +289,11 @@ impl VehicleSpec {
         self.shared.sources.hull.as_ref().map(|h| h.path.as_path())
     }
 
+    /// The vehicle file and the hull file it includes, with the line of each key.
+    pub(super) fn sources(&self) -> &Sources {
+        &self.shared.sources
+    }
+
     /// Provenance and ranges of the file's values (hull values prefixed `hull.`).
     #[must_use]
     pub fn annotations(&self) -> &[Annotation] {
@@ -313,10 +327,16 @@ impl VehicleSpec {
         for (i, part) in parts.iter().enumerate() {
             let here = parts[..=i].join(".");
             let Some(v) = table.get(*part) else {
+                let leaves = super::leaves(&self.tree);
+                let near = crate::names::closest(key, leaves.iter().map(|(k, _)| k.as_str()));
+                let path = self.path();
+                let named = crate::defaults::shipped_name(path)
+                    .map_or_else(|| path.display().to_string(), str::to_string);
                 return Err(format!(
-                    "no key `{}` in the vehicle file {}",
+                    "no key `{}` in the vehicle file {}{} (`robosalmon keys {named}` lists them)",
                     shown(&here),
-                    self.path().display()
+                    path.display(),
+                    crate::names::did_you_mean(&near),
                 ));
             };
             if i + 1 == parts.len() {

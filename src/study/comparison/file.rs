@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::{CompareError, Entry, Setup};
-use crate::config::VehicleConfig;
+use crate::config::{VehicleConfig, VehicleSpec};
 use crate::maneuver::Maneuver;
 
 /// A `kind = "comparison"` file as written.
@@ -77,6 +77,51 @@ pub fn default_label(arg: &str) -> String {
         .map_or_else(|| arg.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
+/// The vehicles of a comparison, each `(vehicle, its own sets)`: each loaded with the
+/// comparison-wide `set`s whose key it has (a hull key: every vehicle, since they share the
+/// hull), then its own, in that order (later ones win).
+///
+/// # Errors
+/// [`CompareError::Unshared`] for a comparison-wide set whose key no vehicle has; a vehicle
+/// that does not load or refuses one of its sets.
+pub fn load_vehicles(
+    vehicles: &[(String, Vec<String>)],
+    set: &[String],
+) -> Result<Vec<VehicleConfig>, CompareError> {
+    let specs = vehicles
+        .iter()
+        .map(|(v, _)| VehicleSpec::load(v))
+        .collect::<Result<Vec<_>, _>>()?;
+    // A set without `=` goes to every vehicle, which says what is wrong with it.
+    let key_of = |s: &str| s.split_once('=').map(|(k, _)| k.trim().to_string());
+    let has = |spec: &VehicleSpec, s: &str| key_of(s).is_none_or(|k| spec.value(&k).is_some());
+    if let Some(bad) = set.iter().find(|s| !specs.iter().any(|v| has(v, s))) {
+        let leaves: Vec<String> = specs
+            .iter()
+            .flat_map(|v| crate::config::leaves(v.tree()).into_iter().map(|(k, _)| k))
+            .collect();
+        let key = key_of(bad).unwrap_or_default();
+        let near = crate::names::closest(&key, leaves.iter().map(String::as_str));
+        return Err(CompareError::Unshared {
+            set: bad.clone(),
+            hint: crate::names::did_you_mean(&near),
+        });
+    }
+    specs
+        .iter()
+        .zip(vehicles)
+        .map(|(spec, (_, own))| {
+            let sets: Vec<String> = set
+                .iter()
+                .filter(|s| has(spec, s))
+                .chain(own)
+                .cloned()
+                .collect();
+            Ok(spec.build(&spec.parse_sets(&sets)?)?)
+        })
+        .collect()
+}
+
 /// 1-based line of the first line starting with `key` (0 when none).
 fn line_of_text(text: &str, key: &str) -> usize {
     text.lines()
@@ -111,41 +156,31 @@ pub fn load_file(path: &Path, text: &str) -> Result<(Setup, Vec<Entry>, PathBuf)
         ));
     }
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut entries = Vec::new();
     let labels = unique_labels(
         f.vehicles
             .iter()
             .map(|v| v.label.clone().unwrap_or_else(|| default_label(&v.file)))
             .collect(),
     );
-    let mut bases = Vec::new();
-    for v in &f.vehicles {
-        let arg = crate::config::vehicle_named_in(&dir, &v.file);
-        let tree: toml::Table = VehicleConfig::load(&arg, &[])?.tree().clone();
-        bases.push((arg, tree));
-    }
-    // A comparison-wide override applies to every vehicle that has its key.
-    let has = |tree: &toml::Table, set: &str| {
-        set.split_once('=')
-            .is_some_and(|(k, _)| crate::provenance::value_at(tree, k.trim()).is_some())
-    };
-    if let Some(bad) = f.set.iter().find(|s| !bases.iter().any(|(_, t)| has(t, s))) {
-        return Err(spec_err(
-            line_of_text(text, "set"),
-            format!("set `{bad}`: no vehicle of this comparison has that key"),
-        ));
-    }
-    for ((v, label), (arg, tree)) in f.vehicles.iter().zip(labels).zip(&bases) {
-        let sets: Vec<String> = f
-            .set
-            .iter()
-            .filter(|s| has(tree, s))
-            .chain(&v.set)
-            .cloned()
-            .collect();
-        let cfg = VehicleConfig::load(arg, &sets)?;
-        entries.push(Entry::new(label, cfg));
-    }
+    let vehicles: Vec<(String, Vec<String>)> = f
+        .vehicles
+        .iter()
+        .map(|v| {
+            (
+                crate::config::vehicle_named_in(&dir, &v.file),
+                v.set.clone(),
+            )
+        })
+        .collect();
+    let cfgs = load_vehicles(&vehicles, &f.set).map_err(|e| match e {
+        e @ CompareError::Unshared { .. } => spec_err(line_of_text(text, "set"), e.to_string()),
+        other => other,
+    })?;
+    let entries: Vec<Entry> = labels
+        .into_iter()
+        .zip(cfgs)
+        .map(|(label, cfg)| Entry::new(label, cfg))
+        .collect();
     let maneuvers = f.maneuvers.unwrap_or_else(|| Maneuver::ALL.to_vec());
     if maneuvers.is_empty() {
         return Err(spec_err(

@@ -20,7 +20,9 @@ use rayon::prelude::*;
 use crate::config::{VehicleConfig, MODEL_VERSION};
 use crate::maneuver::Maneuver;
 use crate::sim::Trajectory;
-pub use file::{default_label, load_file, unique_labels, ComparisonFile, ComparisonVehicle};
+pub use file::{
+    default_label, load_file, load_vehicles, unique_labels, ComparisonFile, ComparisonVehicle,
+};
 pub use stored::{Stored, StoredParameter, StoredRun, StoredVehicle, TRACE_COLUMNS};
 
 /// One vehicle of a comparison.
@@ -76,6 +78,14 @@ pub enum CompareError {
         line: usize,
         /// What is wrong.
         message: String,
+    },
+    /// A comparison-wide `set` whose key no vehicle of the comparison has.
+    #[error("set `{set}`: no vehicle of this comparison has that key{hint} (`robosalmon keys VEHICLE` lists them)")]
+    Unshared {
+        /// The `key.path=value` as written.
+        set: String,
+        /// `; did you mean …?` for the nearest keys, or empty.
+        hint: String,
     },
     /// A vehicle does not load.
     #[error(transparent)]

@@ -64,7 +64,7 @@ impl<'m> Metrics<'m> {
     /// `label`).
     ///
     /// # Errors
-    /// An unknown metric, with the metrics of the manoeuvre it names, else the manoeuvres.
+    /// An unknown metric, with the nearest known names.
     pub(super) fn maneuver_of(
         &self,
         cx: &Ctx<'_>,
@@ -73,21 +73,18 @@ impl<'m> Metrics<'m> {
         m: &str,
     ) -> Result<Maneuver, SpecError> {
         self.maneuver(m).ok_or_else(|| {
-            // The metrics of the named manoeuvre, else the manoeuvres (one line, not the list
-            // of every metric).
-            let man = m.split('.').next().unwrap_or("");
-            let hint = match Maneuver::ALL.into_iter().find(|x| x.name() == man) {
-                Some(x) => format!("the {man} metrics are {}", x.metric_names().join(", ")),
-                None => format!(
-                    "metrics are <manoeuvre>.<metric> with a manoeuvre of step, surge, turn, zigzag ({} in all)",
-                    names(&self.prefixes, &Maneuver::ALL).len()
-                ),
-            };
+            // The nearest names only (one line, not the list of every metric).
+            let known = names(&self.prefixes, &Maneuver::ALL);
+            let near = crate::names::closest(m, known.iter().map(String::as_str));
             cx.key_err(
                 section,
                 "metric",
                 label,
-                format!("unknown metric `{}`; {hint}", crate::error::shown(m)),
+                format!(
+                    "unknown metric `{}`{} (run `robosalmon metrics` for the list)",
+                    crate::error::shown(m),
+                    crate::names::did_you_mean(&near)
+                ),
             )
         })
     }

@@ -1,0 +1,155 @@
+//! What a key or metric name says by itself: its unit, written as the name's suffix
+//! (`arm_radius_m`, `steady_surge_speed_m_s`), and the known names nearest to a mistyped one.
+
+/// Name suffixes and the units they stand for, longest first so that `_m_s` wins over `_s`.
+const SUFFIXES: [(&str, &str); 26] = [
+    ("_n_m_s_per_rad", "N·m·s/rad"),
+    ("_v_s_per_rad", "V·s/rad"),
+    ("_v_per_rad_s", "V/(rad·s)"),
+    ("_n_m_per_a", "N·m/A"),
+    ("_v_per_rad", "V/rad"),
+    ("_kg_m3", "kg/m³"),
+    ("_kg_m2", "kg·m²"),
+    ("_deg_s", "°/s"),
+    ("_n_m", "N·m"),
+    ("_m_s", "m/s"),
+    ("_ohm", "Ω"),
+    ("_pct", "%"),
+    ("_deg", "°"),
+    ("_rad", "rad"),
+    ("_rpm", "rpm"),
+    ("_m2", "m²"),
+    ("_hz", "Hz"),
+    ("_kg", "kg"),
+    ("_s2", "s²"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_v", "V"),
+    ("_a", "A"),
+    ("_w", "W"),
+    ("_n", "N"),
+    ("_h", "H"),
+];
+
+/// Words that end the names of dimensionless values (`gear_ratio`, `drag_coefficient`).
+const DIMENSIONLESS: [&str; 8] = [
+    "coefficient",
+    "factor",
+    "ratio",
+    "efficiency",
+    "fraction",
+    "deduction",
+    "beta",
+    "drift",
+];
+
+/// The unit a key or metric name states by its suffix (`"m/s"`), `"–"` for a name of a
+/// dimensionless kind (a coefficient, factor, ratio, …), `None` when the name says nothing.
+#[must_use]
+pub fn unit(name: &str) -> Option<&'static str> {
+    let last = name.rsplit('.').next().unwrap_or(name);
+    // The least and largest of a quantity have its unit (`first_overshoot_deg_min`).
+    let last = last
+        .strip_suffix("_min")
+        .or_else(|| last.strip_suffix("_max"))
+        .unwrap_or(last);
+    SUFFIXES
+        .iter()
+        .find(|(suffix, _)| last.ends_with(suffix) && last.len() > suffix.len())
+        .map(|(_, unit)| *unit)
+        .or_else(|| {
+            DIMENSIONLESS
+                .iter()
+                .any(|w| last.ends_with(w))
+                .then_some("–")
+        })
+}
+
+/// Levenshtein distance between two names, in characters.
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let next = (diagonal + usize::from(ca != *cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            diagonal = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
+/// The known names nearest to `name` (at most three, all at the smallest distance), if that
+/// distance is small enough to be a typing slip: a third of the name's length, at least 2.
+#[must_use]
+pub fn closest<'k>(name: &str, known: impl IntoIterator<Item = &'k str>) -> Vec<&'k str> {
+    let mut best: Vec<&str> = Vec::new();
+    let mut best_d = (name.chars().count() / 3).max(2);
+    for k in known {
+        let d = distance(name, k);
+        if d < best_d {
+            best_d = d;
+            best.clear();
+        }
+        if d == best_d && best.len() < 3 && !best.contains(&k) {
+            best.push(k);
+        }
+    }
+    best
+}
+
+/// `; did you mean `a` or `b`?` for the nearest names, or nothing when none is near.
+#[must_use]
+pub fn did_you_mean(near: &[&str]) -> String {
+    match near {
+        [] => String::new(),
+        [one] => format!("; did you mean `{one}`?"),
+        [init @ .., last] => format!(
+            "; did you mean {} or `{last}`?",
+            init.iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_come_from_the_longest_suffix() {
+        assert_eq!(unit("tendon.arm_radius_m"), Some("m"));
+        assert_eq!(unit("surge.steady_surge_speed_m_s"), Some("m/s"));
+        assert_eq!(unit("servo.motor.torque_constant_n_m_per_a"), Some("N·m/A"));
+        assert_eq!(unit("environment.water_density_kg_m3"), Some("kg/m³"));
+        assert_eq!(unit("servo.gear_ratio"), Some("–"));
+        assert_eq!(unit("zigzag.first_overshoot_pct_max"), Some("%"));
+        assert_eq!(unit("servo.electrical"), None);
+        assert_eq!(unit("tail.joints"), None);
+    }
+
+    #[test]
+    fn the_closest_names_are_those_within_a_typing_slip() {
+        let known = [
+            "surge.mean_power_w",
+            "surge.peak_current_a",
+            "turn.advance_m",
+        ];
+        assert_eq!(
+            closest("surge.mean_powr_w", known),
+            vec!["surge.mean_power_w"]
+        );
+        assert!(closest("zigzag.anything_at_all", known).is_empty());
+        assert_eq!(distance("kitten", "sitting"), 3);
+        assert_eq!(
+            did_you_mean(&["a", "b", "c"]),
+            "; did you mean `a`, `b` or `c`?"
+        );
+    }
+}
