@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use cli::info::Format;
 use cli::run::RunArgs;
 use cli::{args, Verdict};
 use robosalmon::maneuver::Maneuver;
@@ -71,9 +72,10 @@ enum Cmd {
         /// Override a value of the true vehicle (repeatable).
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         sets: Vec<String>,
-        /// Output folder for the runs and the true vehicle file.
+        /// Output folder for the runs and the true vehicle file (default
+        /// `reports/synth-<vehicle>/`).
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Seed of the measurement noise; the same seed gives the same runs.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -96,9 +98,41 @@ enum Cmd {
         /// Show the Seed's numbers and findings beside the model's.
         #[arg(long)]
         seed_reference: bool,
+        /// Override a value of every vehicle that has the key, as a comparison file's `set`:
+        /// `--set hull.mass_kg=7.5` (repeatable).
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        sets: Vec<String>,
         /// Output folder (default `reports/compare-<stems>/`).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// List every key of a vehicle (and its hull) with value, unit, tag, range, the file and
+    /// line that state it, and its source.
+    Keys {
+        /// `tendon`, `propeller` (the shipped defaults) or a vehicle file.
+        vehicle: String,
+        /// Override a value first, as `simulate --set` does (repeatable).
+        #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
+        sets: Vec<String>,
+        /// `table` (aligned, for reading) or `tsv` (tab-separated, for other programs).
+        #[arg(long, value_enum, default_value_t = Format::Table)]
+        format: Format,
+    },
+    /// List every metric (`<maneuver>.<name>`) with its unit and definition.
+    Metrics {
+        /// Only this manoeuvre's metrics.
+        #[arg(value_enum)]
+        maneuver: Option<Maneuver>,
+        /// `table` (aligned, for reading) or `tsv` (tab-separated, for other programs).
+        #[arg(long, value_enum, default_value_t = Format::Table)]
+        format: Format,
+    },
+    /// Write the built-in vehicles, hull, propeller tables, motor catalogue, tank tests and
+    /// example studies into DIR (`DIR/data/…`, `DIR/studies/…`) for editing; refuses to
+    /// overwrite any file.
+    Init {
+        /// The folder to write into (made if needed).
+        dir: PathBuf,
     },
     /// Rebuild `report.html` and `report.md` of a finished output folder from its stored
     /// tables, without simulating.
@@ -152,10 +186,10 @@ fn run(command: Cli) -> anyhow::Result<()> {
             out,
             seed,
             noise,
-        } => cli::synth::synth(&cli::synth::SynthArgs {
+        } => cli::synth::synth(cli::synth::SynthArgs {
             vehicle: &vehicle,
             sets: &sets,
-            out: &out,
+            out,
             seed,
             noise,
             strict,
@@ -165,6 +199,7 @@ fn run(command: Cli) -> anyhow::Result<()> {
             labels,
             maneuvers,
             seed_reference,
+            sets,
             out,
         } => cli::compare::compare(
             &vehicles,
@@ -172,10 +207,18 @@ fn run(command: Cli) -> anyhow::Result<()> {
                 labels,
                 maneuvers,
                 seed_reference,
+                sets,
                 out,
                 strict,
             },
         ),
+        Cmd::Keys {
+            vehicle,
+            sets,
+            format,
+        } => cli::info::keys(&vehicle, &sets, format, strict),
+        Cmd::Metrics { maneuver, format } => cli::info::metrics(maneuver, format),
+        Cmd::Init { dir } => cli::info::init(&dir),
         Cmd::Report { dir } => cli::checks::report(&dir),
         Cmd::SeedCheck => cli::checks::seed_check(),
         Cmd::Bench { repeat } => cli::checks::bench(repeat),

@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use robosalmon::config::VehicleConfig;
 use robosalmon::maneuver::Maneuver;
 use robosalmon::outdir::vehicle_inputs;
 use robosalmon::study::comparison::{self, default_label, unique_labels, Entry, Setup};
@@ -18,6 +17,8 @@ pub struct CompareArgs {
     pub maneuvers: Vec<Maneuver>,
     /// Whether the report shows the Seed's numbers and findings.
     pub seed_reference: bool,
+    /// Overrides `key.path=value` of every vehicle that has the key.
+    pub sets: Vec<String>,
     /// The output folder (default `reports/compare-<stems>/`).
     pub out: Option<PathBuf>,
     /// Whether a value outside its stated range is an error.
@@ -30,6 +31,7 @@ pub fn compare(vehicles: &[String], args: CompareArgs) -> anyhow::Result<()> {
         labels,
         maneuvers,
         seed_reference,
+        sets,
         out,
         strict,
     } = args;
@@ -51,9 +53,12 @@ pub fn compare(vehicles: &[String], args: CompareArgs) -> anyhow::Result<()> {
     } else {
         labels
     });
+    let own: Vec<(String, Vec<String>)> = vehicles.iter().map(|v| (v.clone(), vec![])).collect();
     let mut entries = Vec::new();
-    for (v, l) in vehicles.iter().zip(labels) {
-        let cfg = VehicleConfig::load(v, &[])?;
+    for (cfg, l) in comparison::load_vehicles(&own, &sets)?
+        .into_iter()
+        .zip(labels)
+    {
         out_of_range(strict, &cfg.warnings)?;
         entries.push(Entry::new(l, cfg));
     }

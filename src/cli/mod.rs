@@ -6,6 +6,7 @@ pub mod args;
 pub mod checks;
 pub mod compare;
 pub mod identify;
+pub mod info;
 pub mod run;
 pub mod simulate;
 pub mod synth;

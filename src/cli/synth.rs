@@ -1,7 +1,7 @@
 //! `robosalmon synth`: labelled synthetic tank-test runs of a stated "true" tendon vehicle,
 //! with seeded noise, for trying an identification on data whose answer is known.
 
-use std::path::Path;
+use std::path::PathBuf;
 
 use robosalmon::config::VehicleConfig;
 use robosalmon::ident::model;
@@ -15,8 +15,8 @@ pub struct SynthArgs<'a> {
     pub vehicle: &'a str,
     /// Overrides of the true vehicle (`key.path=value`).
     pub sets: &'a [String],
-    /// The output folder.
-    pub out: &'a Path,
+    /// The output folder (default `reports/synth-<vehicle>/`).
+    pub out: Option<PathBuf>,
     /// The noise seed.
     pub seed: u64,
     /// The multiplier of the default noise levels (0: noise-free).
@@ -25,8 +25,9 @@ pub struct SynthArgs<'a> {
     pub strict: bool,
 }
 
-/// Writes `surge_runs.csv`, `turn_run.csv` and `truth.toml` (the true vehicle) into `out`.
-pub fn synth(args: &SynthArgs) -> anyhow::Result<()> {
+/// Writes `surge_runs.csv`, `turn_run.csv` and `truth.toml` (the true vehicle) into `out`,
+/// by default `reports/synth-<vehicle>/`.
+pub fn synth(args: SynthArgs<'_>) -> anyhow::Result<()> {
     let SynthArgs {
         vehicle,
         sets,
@@ -34,7 +35,14 @@ pub fn synth(args: &SynthArgs) -> anyhow::Result<()> {
         seed,
         noise,
         strict,
-    } = *args;
+    } = args;
+    let out = out.unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "reports/synth-{}",
+            robosalmon::study::comparison::default_label(vehicle)
+        ))
+    });
+    let out = out.as_path();
     let truth = VehicleConfig::load(vehicle, sets)?;
     out_of_range(strict, &truth.warnings)?;
     if truth.kind() != robosalmon::config::VehicleKind::Tendon {
