@@ -130,7 +130,8 @@ fn absolute(p: &Path) -> PathBuf {
 /// One line naming the input and the folder.
 pub fn check_inputs(out: &Path, inputs: &[PathBuf]) -> Result<(), OutError> {
     let o = absolute(out);
-    for input in inputs {
+    // A built-in file is in no folder: nothing written can overwrite it.
+    for input in inputs.iter().filter(|i| !crate::defaults::is_embedded(i)) {
         let a = absolute(input);
         let folder = a.parent().unwrap_or(&a);
         if folder.starts_with(&o) {
