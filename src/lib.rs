@@ -15,12 +15,14 @@
 pub mod bench;
 pub mod config;
 pub mod csv;
+pub mod defaults;
 pub mod error;
 pub mod eval;
 pub mod ident;
 pub mod maneuver;
 pub mod math;
 pub mod model;
+pub mod names;
 pub mod optim;
 pub mod outdir;
 pub mod provenance;

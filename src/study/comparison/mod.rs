@@ -20,7 +20,9 @@ use rayon::prelude::*;
 use crate::config::{VehicleConfig, MODEL_VERSION};
 use crate::maneuver::Maneuver;
 use crate::sim::Trajectory;
-pub use file::{default_label, load_file, unique_labels, ComparisonFile, ComparisonVehicle};
+pub use file::{
+    default_label, load_file, load_vehicles, unique_labels, ComparisonFile, ComparisonVehicle,
+};
 pub use stored::{Stored, StoredParameter, StoredRun, StoredVehicle, TRACE_COLUMNS};
 
 /// One vehicle of a comparison.
@@ -76,6 +78,14 @@ pub enum CompareError {
         line: usize,
         /// What is wrong.
         message: String,
+    },
+    /// A comparison-wide `set` whose key no vehicle of the comparison has.
+    #[error("set `{set}`: no vehicle of this comparison has that key{hint} (`robosalmon keys VEHICLE` lists them)")]
+    Unshared {
+        /// The `key.path=value` as written.
+        set: String,
+        /// `; did you mean …?` for the nearest keys, or empty.
+        hint: String,
     },
     /// A vehicle does not load.
     #[error(transparent)]
@@ -253,7 +263,7 @@ fn parameters(e: &Entry) -> Result<Vec<StoredParameter>, CompareError> {
     let notes = e
         .provenance_file
         .as_ref()
-        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|p| crate::error::read_text(p).ok())
         .map(|t| provenance(&t))
         .unwrap_or_default();
     Ok(flat
