@@ -15,6 +15,7 @@
 pub mod bench;
 pub mod config;
 pub mod csv;
+pub mod display;
 pub mod error;
 pub mod eval;
 pub mod ident;

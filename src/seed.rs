@@ -397,7 +397,8 @@ pub fn compare() -> Result<Vec<SeedRow>, LoadError> {
 /// their range over the execute phases), then a verdict for each of the Seed's numbers.
 #[must_use]
 pub fn markdown(rows: &[SeedRow]) -> String {
-    let f = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |x| format!("{x:.3}"));
+    use crate::display::value;
+    let f = |v: Option<f64>| v.map_or_else(|| crate::display::NOT_APPLICABLE.to_string(), value);
     let mut s = String::from("| quantity | Seed, tendon | model, tendon (execute-phase range) | Seed, propeller | model, propeller | Seed's ordering holds |\n|---|---|---|---|---|---|\n");
     for r in rows {
         let ord = r.ordering.map_or_else(
@@ -405,15 +406,15 @@ pub fn markdown(rows: &[SeedRow]) -> String {
             |(what, ok)| format!("{what}: {}", if ok { "yes" } else { "NO" }),
         );
         let tendon = match r.phase_range_tendon {
-            Some((lo, hi)) => format!("{:.3} ({lo:.3} … {hi:.3})", r.ours_tendon),
-            None => format!("{:.3}", r.ours_tendon),
+            Some((lo, hi)) => format!("{} ({} … {})", value(r.ours_tendon), value(lo), value(hi)),
+            None => value(r.ours_tendon),
         };
         s.push_str(&format!(
-            "| {} | {} | {tendon} | {} | {:.3} | {} |\n",
+            "| {} | {} | {tendon} | {} | {} | {} |\n",
             r.quantity,
             f(r.seed_tendon),
             f(r.seed_propeller),
-            r.ours_propeller,
+            value(r.ours_propeller),
             ord
         ));
     }

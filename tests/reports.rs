@@ -95,11 +95,13 @@ fn seed_comparison_writes_the_seeds_figures_and_numbers_and_rebuilds_identically
             "fig10_zigzag",
         ],
     );
-    // Both vehicles' metrics in every manoeuvre's table, with a difference column.
+    // Both vehicles' metrics in every manoeuvre's table, after the unit, with a difference
+    // column.
     let r = row(&html, "turn.steady_turn_radius_m");
-    assert_eq!(r.len(), 3, "{r:?}");
-    let tendon: f64 = r[0].parse().unwrap();
-    let prop: f64 = r[1].parse().unwrap();
+    assert_eq!(r.len(), 4, "{r:?}");
+    assert_eq!(r[0], "m");
+    let tendon: f64 = r[1].parse().unwrap();
+    let prop: f64 = r[2].parse().unwrap();
     approx::assert_relative_eq!(tendon, 1.08, max_relative = 0.05);
     approx::assert_relative_eq!(prop, 1.33, max_relative = 0.05);
     for k in [
@@ -109,8 +111,16 @@ fn seed_comparison_writes_the_seeds_figures_and_numbers_and_rebuilds_identically
         "turn.tactical_diameter_m",
     ] {
         let r = row(&html, k);
-        assert!(r.iter().all(|c| *c != "–"), "{k}: {r:?}");
+        assert!(r.iter().all(|c| *c != "–" && *c != "—"), "{k}: {r:?}");
     }
+    // The tendon vehicle's steady drift is nearly zero: the propeller's is shown against it
+    // in the metric's units, never as a percentage of nearly nothing.
+    let r = row(&html, "surge.steady_drift");
+    assert!(!r[3].contains('%'), "{r:?}");
+    assert!(
+        html.contains("only when |baseline| ≥"),
+        "the change rule is not stated"
+    );
     // The Seed's numbers, each with the model's value and a verdict, and its findings.
     assert!(html.contains(
         "<td>steady turning radius (m)</td><td>tendon drive</td><td class=\"n\">1.080</td>"
@@ -208,7 +218,12 @@ fn compare_takes_any_vehicle_files_labels_and_manoeuvres() {
     );
     assert!(!html.contains("fig10_zigzag") && !html.contains("fig03_servo_step"));
     let r = row(&html, "surge.steady_surge_speed_m_s");
-    assert_eq!(r.len(), 5, "three values and two differences: {r:?}");
+    assert_eq!(
+        r.len(),
+        6,
+        "the unit, three values and two differences: {r:?}"
+    );
+    assert_eq!(r[0], "m/s");
     // The parameter that differs is listed with both values.
     let d = row(&html, "tail.fin_span_m");
     assert_eq!(&d[..2], &["0.12", "0.15"], "{d:?}");

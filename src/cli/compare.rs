@@ -98,20 +98,7 @@ pub fn comparison(
         entries.len(),
         setup.maneuvers.len()
     );
-    for m in &setup.maneuvers {
-        for k in m.metric_names() {
-            s.push_str(&format!("  {:<36}", format!("{}.{k}", m.name())));
-            for v in &stored.vehicles {
-                let x = v
-                    .runs
-                    .iter()
-                    .find(|r| r.maneuver == *m)
-                    .and_then(|r| r.metrics.get(*k).copied().flatten());
-                s.push_str(&x.map_or_else(|| format!("{:>12}", "–"), |x| format!("{x:>12.4}")));
-            }
-            s.push('\n');
-        }
-    }
+    s.push_str(&robosalmon::report::compare::console_table(&stored).render("  "));
     for v in &stored.vehicles {
         for r in &v.runs {
             if let Some(e) = &r.error {

@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
+use robosalmon::display::{significant, unit, value, Table};
+
 use super::run::RunArgs;
 use super::{claim, out_of_range};
 
@@ -51,12 +53,17 @@ pub fn identify(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Re
             id.dropped
         ));
     }
+    let mut t = Table::new(["parameter", "unit", "initial", "fitted", "± (95 %)"]);
     for (i, q) in id.file.parameters.iter().enumerate() {
-        s.push_str(&format!(
-            "  {:<34} {:>12.6} ± {:.2e}  (95 %; initial {})\n",
-            q.key, fit.best.theta[i], u.ci95[i], id.initial[i]
-        ));
+        t.push([
+            q.key.clone(),
+            unit(&q.key),
+            value(id.initial[i]),
+            value(fit.best.theta[i]),
+            significant(u.ci95[i], 2),
+        ]);
     }
+    s.push_str(&t.render("  "));
     if let Ok(e) = &fit.first_estimate {
         s.push_str(&format!(
             "first estimate (linear surge equation, Clarabel, m + m_a = {:.3} kg): thrust scale {:.3} N·s², effective drag {:.3} kg/m ({} windows)\n",

@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use robosalmon::display::{unit, value, Table, NOT_APPLICABLE};
 use robosalmon::study::comparison;
 use robosalmon::study::job::{Job, JobKind};
 use robosalmon::study::suite::Suite;
@@ -209,34 +210,60 @@ fn outcome(study: &Study, res: &study::StudyResult, out: &Path) -> String {
         } else {
             s.push_str(&format!("best (evaluation {b}):\n"));
         }
-        for (v, d) in study.design_space.variables.iter().zip(values) {
-            s.push_str(&format!("  {:<34} {d}\n", v.name()));
+        let base = res.baseline.as_ref();
+        let base_values = base.map(|r| study.design(&r.point));
+        let mut t = Table::new([
+            "variable or objective".to_string(),
+            "unit".into(),
+            "baseline".into(),
+            format!("best (evaluation {b})"),
+        ]);
+        for (k, (v, d)) in study.design_space.variables.iter().zip(&values).enumerate() {
+            let b0 = base_values
+                .as_ref()
+                .map_or_else(|| NOT_APPLICABLE.to_string(), |x| shown(&x[k]));
+            t.push([v.name().to_string(), unit(v.name()), b0, shown(d)]);
         }
         for o in &study.objectives {
-            let base = res
-                .baseline
-                .as_ref()
-                .map_or(f64::NAN, |r| r.metrics[o.index]);
-            s.push_str(&format!(
-                "  {:<34} {:.5} (baseline {:.5})\n",
-                o.metric, rec.metrics[o.index], base
-            ));
+            let b0 = base.map_or(f64::NAN, |r| r.metrics[o.index]);
+            t.push([
+                o.metric.clone(),
+                unit(&o.metric),
+                value(b0),
+                value(rec.metrics[o.index]),
+            ]);
         }
+        s.push_str(&t.render("  "));
     }
     for sens in &res.sensitivity {
         s.push_str(&format!(
             "sensitivity of {} ({}):\n",
             sens.response, sens.method
         ));
-        for (v, a, b) in &sens.ranking {
-            s.push_str(&format!("  {v:<34} {a:>10.4} {b:>10.4}\n"));
+        let (a, b) = if sens.method == "morris" {
+            ("mu* (response units)", "sigma")
+        } else {
+            ("standardised regression coefficient", "R² of the fit")
+        };
+        let mut t = Table::new(["variable", a, b]);
+        for (v, x, y) in &sens.ranking {
+            t.push([v.clone(), value(*x), value(*y)]);
         }
+        s.push_str(&t.render("  "));
     }
     for n in &res.notes {
         s.push_str(&format!("note: {n}\n"));
     }
     s.push_str(&format!("wrote {}\n", out.display()));
     s
+}
+
+/// A design variable's value as the console shows it.
+fn shown(d: &study::DesignValue) -> String {
+    match d {
+        study::DesignValue::Number(x) => value(*x),
+        study::DesignValue::Label(l) => l.clone(),
+    }
 }
 
 /// A finished study whose every evaluation failed, or that found no feasible design, is a

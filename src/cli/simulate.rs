@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use robosalmon::config::VehicleConfig;
+use robosalmon::display::{unit, value, Table};
 use robosalmon::maneuver::Maneuver;
 use robosalmon::outdir::vehicle_inputs;
 use robosalmon::study::comparison::default_label;
@@ -36,9 +37,11 @@ pub fn simulate(
     robosalmon::report::write_simulation(&staging, &cfg, maneuver, &metrics, &traj)?;
     output.commit()?;
     let mut s = format!("{} — {}\n", cfg.name, maneuver.name());
+    let mut t = Table::new(["metric", "unit", cfg.name.as_str()]);
     for (k, v) in metrics.list() {
-        s.push_str(&format!("  {k:<28} {v:>12.4}\n"));
+        t.push([format!("{}.{k}", maneuver.name()), unit(k), value(v)]);
     }
+    s.push_str(&t.render("  "));
     s.push_str(&format!("wrote {}\n", dir.display()));
     print!("{s}");
     Ok(())

@@ -11,7 +11,7 @@ use std::path::Path;
 
 use polars::prelude::*;
 
-use super::doc::{change, num, Block, Doc};
+use super::doc::{num, Block, Doc};
 use super::{werr, ReportError};
 use crate::config::VehicleKind;
 use crate::maneuver::Maneuver;
@@ -161,38 +161,13 @@ pub fn sections(dir: &Path, s: &Stored, df: &DataFrame, doc: &mut Doc) -> Result
     )));
     figures::add(dir, s, df, doc).map_err(|e| werr(dir, e))?;
     doc.push(Block::Heading(2, "Metrics".into()));
-    let first = &s.vehicles[0];
+    doc.push(Block::Para(format!(
+        "Values to {} significant digits (the stored tables keep full precision); — : the metric does not apply to that vehicle or its run failed (no change is computed). {}",
+        crate::display::DIGITS,
+        CHANGE_RULE
+    )));
     for &m in &s.maneuvers {
-        let mut head = vec!["metric".to_string()];
-        head.extend(s.vehicles.iter().map(|v| v.label.clone()));
-        for v in s.vehicles.iter().skip(1) {
-            head.push(format!("{} − {}", v.label, first.label));
-        }
-        let run = |v: &StoredVehicle| v.runs.iter().find(|r| r.maneuver == m).cloned();
-        let rows = m
-            .metric_names()
-            .iter()
-            .map(|k| {
-                let vals: Vec<f64> = s
-                    .vehicles
-                    .iter()
-                    .map(|v| {
-                        run(v)
-                            .and_then(|r| r.metrics.get(*k).copied().flatten())
-                            .unwrap_or(f64::NAN)
-                    })
-                    .collect();
-                let mut row = vec![quantity(m, k)];
-                row.extend(vals.iter().map(|&x| num(x, 4)));
-                row.extend(vals.iter().skip(1).map(|&x| change(vals[0], x, 4)));
-                row
-            })
-            .collect();
-        doc.push(Block::Table {
-            caption: format!("{} ({})", maneuver_title(m), m.name()),
-            head,
-            rows,
-        });
+        doc.push(metrics_table(s, m));
     }
     let failed: Vec<String> = s
         .vehicles
@@ -206,7 +181,7 @@ pub fn sections(dir: &Path, s: &Stored, df: &DataFrame, doc: &mut Doc) -> Result
         })
         .collect();
     if !failed.is_empty() {
-        doc.push(Block::Para("Failed runs (their metrics show as –):".into()));
+        doc.push(Block::Para("Failed runs (their metrics show as —):".into()));
         doc.push(Block::List(failed));
     }
     doc.push(Block::Heading(2, "Model, settings and run time".into()));
@@ -413,6 +388,91 @@ pub fn embed(dir: &Path, heading: &str, doc: &mut Doc) -> Result<(), ReportError
     sections(dir, &s, &traces, doc)
 }
 
+/// How a report states the change rule of [`crate::display`].
+pub(crate) const CHANGE_RULE: &str = "A change is given as a percentage of the baseline only when |baseline| ≥ max(10⁻⁶ × the largest |value| in the row, the unit's floor: 0.1 mm, 0.1 mm/s, 0.1 ms, 0.1 mA, 0.001°, 0.001 %, 1 mW, 10⁻⁶ for a ratio); otherwise in the metric's own units.";
+
+fn run(v: &StoredVehicle, m: Maneuver) -> Option<&crate::study::comparison::StoredRun> {
+    v.runs.iter().find(|r| r.maneuver == m)
+}
+
+/// Metric `k` of manoeuvre `m` for each vehicle (NaN where it does not apply or the run
+/// failed).
+fn metric_values(s: &Stored, m: Maneuver, k: &str) -> Vec<f64> {
+    s.vehicles
+        .iter()
+        .map(|v| {
+            run(v, m)
+                .and_then(|r| r.metrics.get(k).copied().flatten())
+                .unwrap_or(f64::NAN)
+        })
+        .collect()
+}
+
+/// The metrics of a stored comparison as a console table: metric, unit, one column per
+/// vehicle (by its label), values to [`crate::display::DIGITS`] significant digits, "—"
+/// where a metric does not apply or the run failed.
+#[must_use]
+pub fn console_table(s: &Stored) -> crate::display::Table {
+    let mut head = vec!["metric".to_string(), "unit".to_string()];
+    head.extend(s.vehicles.iter().map(|v| v.label.clone()));
+    let mut t = crate::display::Table::new(head);
+    for &m in &s.maneuvers {
+        for k in m.metric_names() {
+            let mut row = vec![quantity(m, k), crate::display::unit(k)];
+            row.extend(
+                metric_values(s, m, k)
+                    .into_iter()
+                    .map(crate::display::value),
+            );
+            t.push(row);
+        }
+    }
+    t
+}
+
+/// One manoeuvre's metrics: metric, unit, one column per vehicle, then each vehicle's change
+/// against the first.
+fn metrics_table(s: &Stored, m: Maneuver) -> Block {
+    let first = &s.vehicles[0];
+    let mut head = vec!["metric".to_string(), "unit".to_string()];
+    head.extend(s.vehicles.iter().map(|v| v.label.clone()));
+    for v in s.vehicles.iter().skip(1) {
+        head.push(format!("{} − {}", v.label, first.label));
+    }
+    let rows = m
+        .metric_names()
+        .iter()
+        .map(|k| {
+            let vals = metric_values(s, m, k);
+            let unit = crate::display::unit(k);
+            let row_max = vals
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold(0.0_f64, |a, x| a.max(x.abs()));
+            let mut row = vec![quantity(m, k), unit.clone()];
+            row.extend(s.vehicles.iter().zip(&vals).map(|(v, &x)| {
+                let failed = run(v, m).is_none_or(|r| r.error.is_some());
+                if !x.is_finite() && failed {
+                    format!("{} (run failed)", crate::display::NOT_APPLICABLE)
+                } else {
+                    crate::display::value(x)
+                }
+            }));
+            row.extend(
+                vals.iter()
+                    .skip(1)
+                    .map(|&x| crate::display::change(vals[0], x, row_max, &unit)),
+            );
+            row
+        })
+        .collect();
+    Block::Table {
+        caption: format!("{} ({})", maneuver_title(m), m.name()),
+        head,
+        rows,
+    }
+}
+
 fn maneuver_title(m: Maneuver) -> &'static str {
     match m {
         Maneuver::Step => "Servo ±30° step",
@@ -441,4 +501,96 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
     sections(dir, &s, &df, &mut doc)?;
     super::write_doc(dir, &doc)?;
     Ok(doc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two vehicles' surge runs: the propeller's servo amplitude does not apply (null), the
+    /// tendon vehicle's drift is nearly zero, and the propeller's turn failed.
+    fn stored() -> Stored {
+        let vehicle = |label: &str, kind: &str, amplitude: serde_json::Value, drift: f64| {
+            serde_json::json!({
+                "label": label, "name": label, "kind": kind, "file": "f", "resolved": "r",
+                "dt_fast_s": 1e-4, "dt_vehicle_s": 1e-3, "parameters": [],
+                "runs": [
+                    {"maneuver": "surge", "error": null, "wall_time_s": 0.1, "metrics": {
+                        "servo_amplitude_deg": amplitude, "steady_drift": drift,
+                        "steady_surge_speed_m_s": if kind == "tendon" { 0.58 } else { 0.62 }}},
+                    {"maneuver": "turn", "error": if kind == "tendon" { serde_json::Value::Null } else { "diverged".into() },
+                     "wall_time_s": 0.1, "metrics": {"steady_turn_radius_m": if kind == "tendon" { serde_json::json!(1.1) } else { serde_json::Value::Null }}}
+                ]
+            })
+        };
+        serde_json::from_value(serde_json::json!({
+            "kind": "comparison", "name": "t", "description": "", "model_version": "v",
+            "seed_reference": false, "maneuvers": ["surge", "turn"], "wall_time_s": 0.2,
+            "simulation_time_s": 0.2, "threads": 1,
+            "vehicles": [
+                vehicle("tendon", "tendon", serde_json::json!(42.8), 1e-8),
+                vehicle("propeller", "propeller", serde_json::Value::Null, 5.6e-4),
+            ]
+        }))
+        .unwrap()
+    }
+
+    fn rows(b: &Block) -> (&[String], &[Vec<String>]) {
+        match b {
+            Block::Table { head, rows, .. } => (head, rows),
+            _ => panic!("not a table"),
+        }
+    }
+
+    fn row<'a>(rows: &'a [Vec<String>], key: &str) -> &'a [String] {
+        rows.iter().find(|r| r[0] == key).unwrap()
+    }
+
+    #[test]
+    fn a_metric_that_does_not_apply_is_a_dash_with_no_change_and_never_zero() {
+        let s = stored();
+        let t = metrics_table(&s, Maneuver::Surge);
+        let (head, body) = rows(&t);
+        assert_eq!(
+            head,
+            [
+                "metric",
+                "unit",
+                "tendon",
+                "propeller",
+                "propeller − tendon"
+            ]
+        );
+        let r = row(body, "surge.servo_amplitude_deg");
+        assert_eq!(r[1..], ["°", "42.80", "—", "—"]);
+        // A failed run says so.
+        let t = metrics_table(&s, Maneuver::Turn);
+        let r = row(rows(&t).1, "turn.steady_turn_radius_m");
+        assert_eq!(r[3], "— (run failed)");
+        assert_eq!(r[4], "—");
+    }
+
+    #[test]
+    fn a_change_from_a_near_zero_baseline_is_in_the_metrics_units_not_a_percentage() {
+        let t = metrics_table(&stored(), Maneuver::Surge);
+        let body = rows(&t).1;
+        let drift = row(body, "surge.steady_drift");
+        assert!(!drift[4].contains('%'), "{drift:?}");
+        let speed = row(body, "surge.steady_surge_speed_m_s");
+        assert_eq!(speed[4], "+0.04000 (+6.90 %)");
+    }
+
+    #[test]
+    fn the_console_table_names_every_vehicle_and_unit() {
+        let text = console_table(&stored()).render("");
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
+        assert_eq!(head, ["metric", "unit", "tendon", "propeller"]);
+        assert!(text.contains("surge.servo_amplitude_deg"), "{text}");
+        let amp = text
+            .lines()
+            .find(|l| l.starts_with("surge.servo_amplitude_deg"))
+            .unwrap();
+        assert!(amp.ends_with('—') && amp.contains("42.80"), "{amp}");
+    }
 }

@@ -3,9 +3,12 @@
 //! figures' SVG files beside it.
 //!
 //! Text is plain; a span between backticks becomes code. Numbers are formatted by
-//! [`num`], which writes a dash for a missing or non-finite value, never "NaN".
+//! [`num`] and [`crate::display`], which write "—" for a missing or non-finite value (one
+//! that does not apply), never "NaN" or 0.
 
 use std::fmt::Write as _;
+
+use crate::display::NOT_APPLICABLE;
 
 /// One block of a report.
 #[derive(Debug, Clone)]
@@ -49,11 +52,12 @@ pub struct Doc {
     pub blocks: Vec<Block>,
 }
 
-/// Formats a number with `digits` significant decimals, "–" when not finite.
+/// Formats a number with `digits` decimals (scientific notation outside 10⁻³ … 10⁶), "—"
+/// when not finite (a value that does not apply, see [`crate::display`]).
 #[must_use]
 pub fn num(v: f64, digits: usize) -> String {
     if !v.is_finite() {
-        return "–".into();
+        return NOT_APPLICABLE.into();
     }
     let a = v.abs();
     if a != 0.0 && !(1e-3..1e6).contains(&a) {
@@ -63,42 +67,11 @@ pub fn num(v: f64, digits: usize) -> String {
     }
 }
 
-/// Formats a value with `n` significant digits (a standard error, a tolerance), "–" when not
+/// Formats a value with `n` significant digits (a standard error, a tolerance), "—" when not
 /// finite.
 #[must_use]
 pub fn sig(v: f64, n: usize) -> String {
-    if !v.is_finite() {
-        return "–".into();
-    }
-    if v == 0.0 {
-        return "0".into();
-    }
-    let a = v.abs();
-    if !(1e-4..1e6).contains(&a) {
-        return format!("{v:.prec$e}", prec = n.saturating_sub(1));
-    }
-    let magnitude = a.log10().floor() as i32;
-    let decimals = (n as i32 - 1 - magnitude).max(0) as usize;
-    format!("{v:.decimals$}")
-}
-
-/// A change `b − a`, also relative to `|a|` when that is meaningful.
-#[must_use]
-pub fn change(a: f64, b: f64, digits: usize) -> String {
-    if !(a.is_finite() && b.is_finite()) {
-        return "–".into();
-    }
-    let d = b - a;
-    let sign = if d > 0.0 { "+" } else { "" };
-    if a.abs() > 1e-12 {
-        format!(
-            "{sign}{} ({sign}{:.1} %)",
-            num(d, digits),
-            100.0 * d / a.abs()
-        )
-    } else {
-        format!("{sign}{}", num(d, digits))
-    }
+    crate::display::significant(v, n)
 }
 
 fn esc(s: &str) -> String {
@@ -372,18 +345,16 @@ mod tests {
         assert!(m.contains("![Figure 1](fig.svg)"));
         assert!(m.contains("*Figure 1. c*"));
         assert!(m.contains("| a | b\\|c |"));
-        assert!(m.contains("| x | – |"));
+        assert!(m.contains("| x | — |"));
         assert!(!m.contains("NaN"));
     }
 
     #[test]
-    fn numbers_and_changes() {
+    fn numbers_and_dashes() {
         assert_eq!(num(1.23456, 3), "1.235");
         assert_eq!(num(1.5e-5, 2), "1.50e-5");
-        assert_eq!(num(f64::INFINITY, 2), "–");
-        assert_eq!(change(2.0, 3.0, 2), "+1.00 (+50.0 %)");
-        assert_eq!(change(2.0, 1.0, 2), "-1.00 (-50.0 %)");
-        assert_eq!(change(f64::NAN, 1.0, 2), "–");
+        assert_eq!(num(f64::INFINITY, 2), "—");
+        assert_eq!(num(f64::NAN, 2), "—");
         assert_eq!(sig(0.003_612, 2), "0.0036");
         assert_eq!(sig(0.0684, 2), "0.068");
         assert_eq!(sig(12.34, 3), "12.3");

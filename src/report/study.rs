@@ -7,9 +7,10 @@ use std::path::Path;
 use polars::prelude::*;
 
 use super::compare;
-use super::doc::{change, num, Block, Doc};
+use super::doc::{num, Block, Doc};
 use super::table::{write_csv, write_parquet};
 use super::ReportError;
+use crate::display;
 use crate::eval::{Record, Status};
 use crate::maneuver::Maneuver;
 use crate::study::comparison::{run_tables, Entry, Setup};
@@ -411,16 +412,31 @@ fn best_against_baseline(sum: &StudySummary, b: &DesignSummary, doc: &mut Doc) {
         .iter()
         .map(|k| {
             let (x0, x1) = (metric(base, k), metric(Some(b), k));
-            vec![format!("`{k}`"), num(x0, 4), num(x1, 4), change(x0, x1, 4)]
+            let unit = display::unit(k);
+            let row_max = [x0, x1]
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold(0.0_f64, |a, x| a.max(x.abs()));
+            vec![
+                format!("`{k}`"),
+                unit.clone(),
+                display::value(x0),
+                display::value(x1),
+                display::change(x0, x1, row_max, &unit),
+            ]
         })
         .collect();
     doc.push(Block::Table {
         caption: "Objectives and constrained metrics".into(),
-        head: ["metric", "baseline", "best", "best − baseline"]
+        head: ["metric", "unit", "baseline", "best", "best − baseline"]
             .map(String::from)
             .to_vec(),
         rows,
     });
+    doc.push(Block::Para(format!(
+        "— : the metric does not apply or was not computed (no change is given). {}",
+        compare::CHANGE_RULE
+    )));
 }
 
 /// Builds `report.html` and `report.md` of a finished optimisation or DOE study folder from

@@ -98,7 +98,9 @@ pub struct Improvement {
     /// The metric at the best design (`null` when not finite).
     #[serde(deserialize_with = "required")]
     pub best: Option<f64>,
-    /// 100 × (best − baseline) / |baseline| (`null` when not finite).
+    /// 100 × (best − baseline) / |baseline|; `null` when not finite or when the baseline is
+    /// near zero (the rule of [`crate::display`]: a percentage of nearly nothing means
+    /// nothing; compare `best` and `baseline` in the metric's units instead).
     #[serde(deserialize_with = "required")]
     pub change_pct: Option<f64>,
 }
@@ -298,7 +300,10 @@ impl StudySummary {
                         let imp = Improvement {
                             baseline: finite(x0),
                             best: finite(x1),
-                            change_pct: finite(100.0 * (x1 - x0) / x0.abs()),
+                            change_pct: finite(100.0 * (x1 - x0) / x0.abs()).filter(|_| {
+                                let unit = crate::display::unit(&o.metric);
+                                crate::display::relative_applies(x0, x1, 0.0, &unit)
+                            }),
                         };
                         (o.metric.clone(), imp)
                     })
