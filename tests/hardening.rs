@@ -419,7 +419,27 @@ fn a_study_whose_evaluations_all_fail_or_are_all_infeasible_exits_non_zero() {
         "{e}"
     );
     let out = tmp.path().join("out");
-    assert!(out.join("evaluations.csv").is_file());
+    // Each failed row names its failure class; its metrics, objective and cost are null
+    // (empty), never infinite.
+    let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = |c: &str| head.iter().position(|h| *h == c).unwrap();
+    for line in lines {
+        // The message may hold quoted commas: read the columns before it from the left and
+        // the rest from the right.
+        let left: Vec<&str> = line.split(',').collect();
+        assert_eq!(left[at("failure")], "time_limit", "{line}");
+        let right: Vec<&str> = line.rsplit(',').collect();
+        for c in [
+            "surge.steady_surge_speed_m_s",
+            "maximise:surge.steady_surge_speed_m_s",
+            "cost",
+        ] {
+            assert_eq!(right[head.len() - 1 - at(c)], "", "{c}: {line}");
+        }
+        assert!(!line.contains("inf"), "{line}");
+    }
     // No design meets the constraint: exit 3, "no feasible design", the least-violating marked.
     let tmp = tempfile::tempdir().unwrap();
     let text = format!(

@@ -44,6 +44,7 @@ fn every_example_study_runs_at_a_reduced_budget_and_its_best_design_simulates() 
         }
         let s = summary(&out);
         assert_eq!(s["evaluations"], budget.parse::<u64>().unwrap(), "{name}");
+        check_evaluation_columns(&out, name, &s);
         if name == "hydro_sweep" {
             // A DOE without objectives ranks sensitivities and names no best design.
             assert!(s["best"].is_null() && !out.join("best.toml").exists());
@@ -82,6 +83,79 @@ fn every_example_study_runs_at_a_reduced_budget_and_its_best_design_simulates() 
     let sens = s["sensitivity"].as_array().unwrap();
     assert_eq!(sens.len(), 3);
     assert_eq!(sens[0]["ranking"].as_array().unwrap().len(), 7);
+}
+
+/// The evaluations table of a study names its objective columns `<goal>:<metric>` and holds
+/// the metric there in its own units; a failed row has null metrics and a failure class, a
+/// successful one none; nothing is infinite; only the kind's columns are there; and
+/// `evaluations.columns.md` describes every column.
+fn check_evaluation_columns(out: &std::path::Path, name: &str, s: &serde_json::Value) {
+    use polars::prelude::*;
+    let df = ParquetReader::new(std::fs::File::open(out.join("evaluations.parquet")).unwrap())
+        .finish()
+        .unwrap();
+    let has = |c: &str| df.column(c).is_ok();
+    let (cost, pareto, best) = match name {
+        "pareto_speed_turning" => (false, true, true),
+        "hydro_sweep" => (false, false, false),
+        _ => (true, false, true),
+    };
+    assert_eq!(
+        (has("cost"), has("pareto"), has("best")),
+        (cost, pareto, best),
+        "{name}: cost, pareto, best columns"
+    );
+    assert!(!has("objective_0") && !has("reason"), "{name}: old columns");
+    let f64s = |c: &str| -> Vec<Option<f64>> {
+        let col = df.column(c).unwrap().cast(&DataType::Float64).unwrap();
+        col.f64().unwrap().iter().collect()
+    };
+    let strs = |c: &str| -> Vec<Option<String>> {
+        let col = df.column(c).unwrap();
+        col.str()
+            .unwrap()
+            .iter()
+            .map(|x| x.map(String::from))
+            .collect()
+    };
+    let (status, failure) = (strs("status"), strs("failure"));
+    let metrics: Vec<String> = s["layout"]["metrics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap().to_string())
+        .collect();
+    for (i, st) in status.iter().enumerate() {
+        let failed = st.as_deref().unwrap().contains("failed");
+        assert_eq!(failure[i].is_some(), failed, "{name}: row {i}");
+        if failed {
+            assert!(
+                metrics.iter().all(|m| f64s(m)[i].is_none()),
+                "{name}: row {i}"
+            );
+        }
+    }
+    for c in df.columns() {
+        if c.dtype() == &DataType::Float64 {
+            assert!(
+                c.f64().unwrap().iter().flatten().all(f64::is_finite),
+                "{name}: `{}` holds a non-finite value",
+                c.name()
+            );
+        }
+    }
+    for o in s["layout"]["objectives"].as_array().unwrap() {
+        let (goal, metric) = (o["goal"].as_str().unwrap(), o["metric"].as_str().unwrap());
+        let col = format!("{goal}:{metric}");
+        assert_eq!(f64s(&col), f64s(metric), "{name}: {col}");
+    }
+    let dict = std::fs::read_to_string(out.join("evaluations.columns.md")).unwrap();
+    for c in df.get_column_names() {
+        assert!(
+            dict.contains(&format!("| `{c}` |")),
+            "{name}: `{c}` not described"
+        );
+    }
 }
 
 #[test]

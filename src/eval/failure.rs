@@ -129,6 +129,22 @@ impl EvalFailure {
     }
 }
 
+impl FailureClass {
+    /// The class's name as study files and tables write it (`invalid_design`, `diverged`,
+    /// `time_limit`, `maneuver_failed`, `metric_undefined`, `other`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::InvalidDesign => "invalid_design",
+            Self::Diverged => "diverged",
+            Self::TimeLimit => "time_limit",
+            Self::ManeuverFailed => "maneuver_failed",
+            Self::MetricUndefined => "metric_undefined",
+            Self::Other => "other",
+        }
+    }
+}
+
 impl From<String> for EvalFailure {
     fn from(message: String) -> Self {
         Self::Other { message }

@@ -8,130 +8,24 @@ use polars::prelude::*;
 
 use super::compare;
 use super::doc::{num, Block, Doc};
-use super::table::{write_csv, write_parquet};
 use super::ReportError;
 use crate::display;
-use crate::eval::{Record, Status};
+use crate::eval::Record;
 use crate::maneuver::Maneuver;
 use crate::study::comparison::{run_tables, Entry, Setup};
 use crate::study::summary::{DesignSummary, Layout, NumberOrText, ObjectiveSummary, StudySummary};
-use crate::study::{write_atomic, DesignValue, Study, StudyError, StudyResult};
+use crate::study::{write_atomic, Study, StudyError, StudyResult};
 
+mod evaluations;
 mod figures;
+
+pub use evaluations::{columns_markdown, evaluations, objective_column, ColumnDoc, Evaluations};
 
 fn err(path: &Path, e: impl std::fmt::Display) -> StudyError {
     StudyError::Io {
         path: path.to_path_buf(),
         message: e.to_string(),
     }
-}
-
-/// The evaluations as a polars frame: one row per evaluation, unit-suffixed columns.
-///
-/// # Errors
-/// Any error polars raises while building the frame's columns.
-pub fn evaluations_frame(study: &Study, res: &StudyResult) -> PolarsResult<DataFrame> {
-    let r = &res.records;
-    let n = r.len();
-    let mut cols: Vec<Column> = vec![
-        Column::new(
-            "index".into(),
-            r.iter().map(|x| x.index as u64).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "batch".into(),
-            r.iter().map(|x| x.batch as u64).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "status".into(),
-            r.iter()
-                .map(|x| match (&x.status, x.cached_from) {
-                    (Status::Ok, None) => "ok",
-                    (Status::Ok, Some(_)) => "cached",
-                    (Status::Failed(_), None) => "failed",
-                    (Status::Failed(_), Some(_)) => "cached_failed",
-                })
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "reason".into(),
-            r.iter()
-                .map(|x| match &x.status {
-                    Status::Ok => String::new(),
-                    Status::Failed(s) => s.to_string(),
-                })
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "cached_from".into(),
-            r.iter()
-                .map(|x| x.cached_from.map(|c| c as u64))
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "wall_time_s".into(),
-            r.iter().map(|x| x.wall_s).collect::<Vec<_>>(),
-        ),
-    ];
-    let designs: Vec<Vec<DesignValue>> = r.iter().map(|x| study.design(&x.point)).collect();
-    for (k, v) in study.design_space.variables.iter().enumerate() {
-        let name: PlSmallStr = v.name().into();
-        if v.is_continuous() {
-            let vals: Vec<f64> = designs
-                .iter()
-                .map(|d| match &d[k] {
-                    DesignValue::Number(x) => *x,
-                    DesignValue::Label(_) => f64::NAN,
-                })
-                .collect();
-            cols.push(Column::new(name, vals));
-        } else {
-            let vals: Vec<String> = designs.iter().map(|d| d[k].to_string()).collect();
-            cols.push(Column::new(name, vals));
-        }
-    }
-    for (m, name) in study.metric_names.iter().enumerate() {
-        cols.push(Column::new(
-            name.as_str().into(),
-            r.iter().map(|x| x.metrics[m]).collect::<Vec<_>>(),
-        ));
-    }
-    let n_obj = r.first().map_or(0, |x| x.outcome.objectives.len());
-    for k in 0..n_obj {
-        cols.push(Column::new(
-            format!("objective_{k}").into(),
-            r.iter()
-                .map(|x| x.outcome.objectives[k])
-                .collect::<Vec<_>>(),
-        ));
-    }
-    for (k, c) in study.constraints.iter().enumerate() {
-        cols.push(Column::new(
-            format!("violation:{}", c.metric).into(),
-            r.iter().map(|x| x.violations[k]).collect::<Vec<_>>(),
-        ));
-    }
-    cols.push(Column::new(
-        "violation".into(),
-        r.iter().map(|x| x.outcome.violation).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "cost".into(),
-        r.iter().map(|x| x.outcome.penalised).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "pareto".into(),
-        r.iter()
-            .map(|x| res.pareto.contains(&x.index))
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "best".into(),
-        r.iter()
-            .map(|x| res.best == Some(x.index))
-            .collect::<Vec<_>>(),
-    ));
-    DataFrame::new(n, cols)
 }
 
 /// The best design of member `m` as a vehicle file that `robosalmon simulate --vehicle
@@ -174,13 +68,7 @@ pub fn best_toml(study: &Study, m: usize, rec: &Record) -> Result<String, StudyE
 /// # Errors
 /// A [`StudyError::Io`] naming the file.
 pub fn write_study(dir: &Path, study: &Study, res: &StudyResult) -> Result<(), StudyError> {
-    let mut df = evaluations_frame(study, res).map_err(|e| err(dir, e))?;
-    let tmp = dir.join("evaluations.csv.tmp~");
-    write_csv(&mut df, &tmp).map_err(|e| err(&tmp, e))?;
-    std::fs::rename(&tmp, dir.join("evaluations.csv")).map_err(|e| err(dir, e))?;
-    let tmp = dir.join("evaluations.parquet.tmp~");
-    write_parquet(&mut df, &tmp).map_err(|e| err(&tmp, e))?;
-    std::fs::rename(&tmp, dir.join("evaluations.parquet")).map_err(|e| err(dir, e))?;
+    evaluations::write(dir, study, res)?;
     if let Some(i) = res.best {
         for m in 0..study.members.len() {
             write_atomic(
@@ -477,7 +365,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
     doc.push(Block::Heading(2, "Files".into()));
     doc.push(Block::List(vec![
         "`study.toml`: the resolved study (re-running it reproduces this table); `baseline.toml`, `best.toml`: vehicle files".into(),
-        "`evaluations.parquet` / `.csv`: one row per evaluation (design, metrics, objectives, violations, cost, Pareto and best flags); `journal.jsonl`: the durable log `--resume` replays".into(),
+        "`evaluations.parquet` / `.csv`: one row per evaluation (status and failure, design, metrics, objectives as `<goal>:<metric>` in the metric's units, violations, and the cost, Pareto and best flags where the study's kind has them); `evaluations.columns.md`: each column's unit and meaning; `journal.jsonl`: the durable log `--resume` replays".into(),
         "`summary.json`: counts, times, best and baseline, sensitivity; `sensitivity.csv`; `comparison/`: baseline and best through every manoeuvre".into(),
         "`robosalmon report` on this folder rebuilds this report from those tables".into(),
     ]));
