@@ -426,17 +426,14 @@ fn a_study_whose_evaluations_all_fail_or_are_all_infeasible_exits_non_zero() {
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let at = |c: &str| head.iter().position(|h| *h == c).unwrap();
     for line in lines {
-        // The message may hold quoted commas: read the columns before it from the left and
-        // the rest from the right.
-        let left: Vec<&str> = line.split(',').collect();
-        assert_eq!(left[at("failure")], "time_limit", "{line}");
-        let right: Vec<&str> = line.rsplit(',').collect();
+        let cells = common::cli::csv_cells(line);
+        assert_eq!(cells[at("failure")], "time_limit", "{line}");
         for c in [
             "surge.steady_surge_speed_m_s",
             "maximise:surge.steady_surge_speed_m_s",
             "cost",
         ] {
-            assert_eq!(right[head.len() - 1 - at(c)], "", "{c}: {line}");
+            assert_eq!(cells[at(c)], "", "{c}: {line}");
         }
         assert!(!line.contains("inf"), "{line}");
     }

@@ -119,6 +119,11 @@ fn check_evaluation_columns(out: &std::path::Path, name: &str, s: &serde_json::V
             .collect()
     };
     let (status, failure) = (strs("status"), strs("failure"));
+    // Validity warnings: null, or one or more messages joined by "; ".
+    assert!(
+        strs("warnings").iter().flatten().all(|w| !w.is_empty()),
+        "{name}: an empty warnings cell is not null"
+    );
     let metrics: Vec<String> = s["layout"]["metrics"]
         .as_array()
         .unwrap()
@@ -400,4 +405,54 @@ fn the_calibrated_defaults_reach_the_seeds_numbers_and_findings() {
     let orderings: Vec<_> = rows.iter().filter_map(|r| r.ordering).collect();
     assert_eq!(orderings.len(), 5);
     assert!(orderings.iter().all(|(_, holds)| *holds), "{orderings:?}");
+}
+
+/// A suite writes an index of its members (`index.md`, `index.html`, `index.json`): each
+/// member's study file, output folder, status and headline result.
+#[test]
+fn a_suite_writes_an_index_of_its_member_studies() {
+    let tmp = tempfile::tempdir().unwrap();
+    let quick = common::cli::SMALL_STUDY.replace(
+        "budget = 10\n",
+        "budget = 10\nset = [\"maneuvers.surge.duration_s=20\", \"maneuvers.surge.window_s=4\"]\n",
+    );
+    std::fs::write(tmp.path().join("first.toml"), &quick).unwrap();
+    std::fs::write(
+        tmp.path().join("second.toml"),
+        quick.replace("name = \"t\"", "name = \"t2\""),
+    )
+    .unwrap();
+    let suite = tmp.path().join("suite.toml");
+    std::fs::write(
+        &suite,
+        "name = \"s\"\nkind = \"suite\"\ndescription = \"two quick studies\"\nstudies = [\"first.toml\", \"second.toml\"]\n",
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let stdout = run_ok(&[
+        "run",
+        &suite.to_string_lossy(),
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    assert!(stdout.contains("index.html"), "{stdout}");
+    let ix: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
+    assert_eq!(ix["suite"], "s");
+    let members = ix["members"].as_array().unwrap();
+    assert_eq!(members.len(), 2);
+    for (m, stem) in members.iter().zip(["first", "second"]) {
+        assert_eq!(m["out"], stem);
+        assert_eq!(m["status"], "finished");
+        assert!(out.join(stem).join("report.html").is_file());
+        let h = m["headline"].as_str().unwrap();
+        assert!(h.contains("surge.steady_surge_speed_m_s"), "{h}");
+    }
+    let md = std::fs::read_to_string(out.join("index.md")).unwrap();
+    assert!(
+        md.contains("| study | output folder | status | headline result |"),
+        "{md}"
+    );
+    assert!(md.contains("`first/report.md`"), "{md}");
+    assert!(out.join("index.html").is_file());
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use robosalmon::display::{unit, value, Table, NOT_APPLICABLE};
 use robosalmon::study::comparison;
 use robosalmon::study::job::{Job, JobKind};
-use robosalmon::study::suite::Suite;
+use robosalmon::study::suite::{MemberStatus, Suite};
 use robosalmon::study::{self, RunOptions, Study};
 
 use super::{claim, is_coordinator, out_of_range, Cluster, Verdict};
@@ -109,22 +109,46 @@ fn suite(suite: &Suite, args: &RunArgs) -> anyhow::Result<()> {
         Study::load_with_budget(s, args.budget)?;
     }
     // A member that finished without a feasible design (or whose evaluations all failed) does
-    // not stop the others; the suite exits with the first such verdict.
+    // not stop the others; the suite exits with the first such verdict. The index of the
+    // members is written however the suite ends.
     let mut verdict: Option<anyhow::Error> = None;
-    for s in &suite.studies {
+    let mut statuses = vec![MemberStatus::NotRun; suite.studies.len()];
+    let mut stopped: Option<anyhow::Error> = None;
+    for (k, s) in suite.studies.iter().enumerate() {
         let member = RunArgs {
             resume: false,
             drop_invalid: false,
             ..*args
         };
         match run(s, Some(suite.member_out(s)), &member) {
+            Ok(()) => statuses[k] = MemberStatus::Finished,
             Err(e) if e.downcast_ref::<Verdict>().is_some() => {
+                statuses[k] = MemberStatus::Verdict(e.to_string());
                 verdict.get_or_insert(e);
             }
-            other => other?,
+            Err(e) => {
+                statuses[k] = MemberStatus::Failed(
+                    super::one_line(&e)
+                        .trim_start_matches("error: ")
+                        .to_string(),
+                );
+                stopped = Some(e);
+                break;
+            }
         }
     }
-    verdict.map_or(Ok(()), Err)
+    if args.cluster.is_none_or(is_coordinator) {
+        robosalmon::report::suite::write_index(suite, &statuses)?;
+        println!(
+            "suite {}: wrote {} (index.md, index.json)",
+            suite.name,
+            suite.out.join("index.html").display()
+        );
+    }
+    match (stopped, verdict) {
+        (Some(e), _) | (None, Some(e)) => Err(e),
+        (None, None) => Ok(()),
+    }
 }
 
 /// Runs an optimisation or DOE study, writes its outputs and prints its result; a worker rank

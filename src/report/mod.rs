@@ -10,6 +10,7 @@ pub mod doc;
 pub mod ident;
 pub mod plots;
 pub mod study;
+pub mod suite;
 pub mod table;
 
 use std::path::{Path, PathBuf};
@@ -290,7 +291,21 @@ pub(crate) fn read_parquet(path: &Path) -> Result<polars::prelude::DataFrame, Re
 /// # Errors
 /// A [`ReportError`] naming the file.
 pub fn write_doc(dir: &Path, doc: &doc::Doc) -> Result<(), ReportError> {
-    for (name, text) in [("report.html", doc.html()), ("report.md", doc.markdown())] {
+    write_files(
+        dir,
+        [("report.html", doc.html()), ("report.md", doc.markdown())],
+    )
+}
+
+/// Writes each (file name, text) into `dir`, each atomically.
+///
+/// # Errors
+/// A [`ReportError`] naming the file.
+pub(crate) fn write_files(
+    dir: &Path,
+    files: impl IntoIterator<Item = (&'static str, String)>,
+) -> Result<(), ReportError> {
+    for (name, text) in files {
         let p = dir.join(name);
         let tmp = dir.join(format!(".{name}.tmp~"));
         std::fs::write(&tmp, text).map_err(|e| werr(&p, e))?;

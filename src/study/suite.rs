@@ -1,6 +1,7 @@
 //! The calibration suite (`kind = "suite"`): several study files run one after the other,
-//! each into `<out>/<its file stem>/`. This module holds its file format; running it is the
-//! binary's job (`robosalmon run`).
+//! each into `<out>/<its file stem>/`. This module holds its file format and how each member
+//! ended ([`MemberStatus`]); running it is the binary's job (`robosalmon run`), and the index
+//! of its parts (`index.md`, `index.html`, `index.json`) is written by `report::suite`.
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +30,10 @@ pub struct SuiteFile {
 /// A suite resolved from its file: the members' paths and where their outputs go.
 #[derive(Debug, Clone)]
 pub struct Suite {
+    /// The suite's name.
+    pub name: String,
+    /// One sentence on its purpose (may be empty).
+    pub description: String,
     /// The member study files, resolved against the suite file's folder, in order.
     pub studies: Vec<PathBuf>,
     /// The folder holding one sub-folder per member (`<out>/<member's file stem>/`).
@@ -52,6 +57,8 @@ impl Suite {
         })?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Ok(Self {
+            name: f.name.clone(),
+            description: f.description.clone(),
             studies: f.studies.iter().map(|s| dir.join(s)).collect(),
             out: out
                 .or(f.out)
@@ -66,5 +73,41 @@ impl Suite {
             .file_stem()
             .map_or_else(|| "study".into(), |x| x.to_string_lossy().into_owned());
         self.out.join(stem)
+    }
+}
+
+/// How one member of a suite ended.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MemberStatus {
+    /// It ran to the end and found what it looked for.
+    Finished,
+    /// It ran to the end without a usable result (no feasible design, every evaluation
+    /// failed): the one-line verdict.
+    Verdict(String),
+    /// It stopped with an error (the error, one line); the suite stopped with it.
+    Failed(String),
+    /// It did not run: an earlier member stopped the suite.
+    NotRun,
+}
+
+impl MemberStatus {
+    /// The status as a word: `finished`, `no result`, `failed` or `not run`.
+    #[must_use]
+    pub fn word(&self) -> &'static str {
+        match self {
+            Self::Finished => "finished",
+            Self::Verdict(_) => "no result",
+            Self::Failed(_) => "failed",
+            Self::NotRun => "not run",
+        }
+    }
+
+    /// The verdict or error, if any.
+    #[must_use]
+    pub fn message(&self) -> Option<&str> {
+        match self {
+            Self::Verdict(m) | Self::Failed(m) => Some(m),
+            Self::Finished | Self::NotRun => None,
+        }
     }
 }

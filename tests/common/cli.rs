@@ -35,29 +35,40 @@ pub fn study(name: &str) -> String {
         .into_owned()
 }
 
+/// The cells of one CSV line (a quoted cell may hold commas; its quotes are kept).
+pub fn csv_cells(line: &str) -> Vec<&str> {
+    let (mut cells, mut start, mut quoted) = (Vec::new(), 0, false);
+    for (i, c) in line.char_indices() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => {
+                cells.push(&line[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    cells.push(&line[start..]);
+    cells
+}
+
 /// The evaluations table without the wall-time column (the one thing that may differ).
 pub fn table_without_wall_time(dir: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join("evaluations.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let header = csv_cells(text.lines().next().unwrap());
     let wall = header.iter().position(|h| *h == "wall_time_s").unwrap();
     text.lines()
         .map(|l| {
-            // Reasons may hold commas, but they sit before wall_time_s in quoted cells only in
-            // failed rows; compare whole lines minus the wall-time cell by position from the
-            // end when quoted, else by split.
-            let cells: Vec<&str> = l.split(',').collect();
-            if cells.len() == header.len() {
-                cells
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| *i != wall)
-                    .map(|(_, c)| *c)
-                    .collect::<Vec<_>>()
-                    .join(",")
-            } else {
-                l.to_string()
-            }
+            // Failure messages and warnings may hold commas, inside quoted cells.
+            let cells = csv_cells(l);
+            assert_eq!(cells.len(), header.len(), "{l}");
+            cells
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != wall)
+                .map(|(_, c)| *c)
+                .collect::<Vec<_>>()
+                .join(",")
         })
         .collect()
 }

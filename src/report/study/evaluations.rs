@@ -5,6 +5,7 @@
 //! The columns, in order:
 //! - `index`, `batch`, `status` (`ok`, `cached`, `failed`, `cached_failed`), `failure` (the
 //!   failure class, as `on_failure` names it) and `failure_message` (both null for a success),
+//!   `warnings` (the validity warnings of its metrics, joined by "; ", null when none),
 //!   `cached_from`, `wall_time_s`;
 //! - one column per design variable, named by the variable;
 //! - one column per metric (`maneuver.metric`, or `vehicle.maneuver.metric` in a joint
@@ -28,7 +29,7 @@ use polars::prelude::*;
 use super::err;
 use crate::display::unit;
 use crate::eval::{Record, Status};
-use crate::maneuver::Maneuver;
+use crate::maneuver::{validity, Maneuver};
 use crate::report::table::{write_csv, write_parquet};
 use crate::study::{write_atomic, DesignValue, Study, StudyError, StudyKind, StudyResult};
 
@@ -171,6 +172,19 @@ pub fn evaluations(study: &Study, res: &StudyResult) -> PolarsResult<Evaluations
         Column::new("failure_message".into(), failure(&ToString::to_string)),
         "–",
         "why it failed, for a person to read; null for a success",
+    );
+    b.add(
+        Column::new(
+            "warnings".into(),
+            r.iter()
+                .map(|x| {
+                    let w = validity::warnings_by_name(&study.metric_names, &x.metrics);
+                    (!w.is_empty()).then(|| w.join("; "))
+                })
+                .collect::<Vec<_>>(),
+        ),
+        "–",
+        "the validity warnings of the evaluation's metrics (`maneuver::validity`: an unsteady forward run, an approach that drifted), joined by \"; \"; null when there are none",
     );
     b.add(
         Column::new(
