@@ -419,7 +419,24 @@ fn a_study_whose_evaluations_all_fail_or_are_all_infeasible_exits_non_zero() {
         "{e}"
     );
     let out = tmp.path().join("out");
-    assert!(out.join("evaluations.csv").is_file());
+    // Each failed row names its failure class; its metrics, objective and cost are null
+    // (empty), never infinite.
+    let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = |c: &str| head.iter().position(|h| *h == c).unwrap();
+    for line in lines {
+        let cells = common::cli::csv_cells(line);
+        assert_eq!(cells[at("failure")], "time_limit", "{line}");
+        for c in [
+            "surge.steady_surge_speed_m_s",
+            "maximise:surge.steady_surge_speed_m_s",
+            "cost",
+        ] {
+            assert_eq!(cells[at(c)], "", "{c}: {line}");
+        }
+        assert!(!line.contains("inf"), "{line}");
+    }
     // No design meets the constraint: exit 3, "no feasible design", the least-violating marked.
     let tmp = tempfile::tempdir().unwrap();
     let text = format!(
