@@ -1,8 +1,8 @@
 //! Tests of the headless-Chromium render check in `common::browser` on small hand-written
 //! pages: figures drawn or not, broken and external images, console errors.
 //!
-//! They need Debian's `chromium` package (CI installs it) and fail without it, unless
-//! `ROBOSALMON_SKIP_BROWSER=1`.
+//! They need Debian's `chromium` package. Without it they skip with one line, unless
+//! `ROBOSALMON_REQUIRE_BROWSER=1` (set by `.ci/run`), which turns the skip into a failure.
 
 #[allow(dead_code)]
 mod common;

@@ -212,7 +212,7 @@ fn init_refuses_a_folder_holding_any_of_its_files_and_writes_nothing() {
 fn steady_speeds(stdout: &str) -> Vec<f64> {
     line_starting(stdout, "surge.steady_surge_speed_m_s")
         .split_whitespace()
-        .skip(1)
+        .skip(2) // the name and the unit
         .map(|x| x.parse().unwrap())
         .collect()
 }
@@ -285,9 +285,9 @@ fn a_comparison_file_applies_its_set_then_each_vehicles_own() {
         "--out",
         d.path().join("sim").to_str().unwrap(),
     ]);
-    let speed: f64 = line_starting(&base, "steady_surge_speed_m_s")
+    let speed: f64 = line_starting(&base, "surge.steady_surge_speed_m_s")
         .split_whitespace()
-        .nth(1)
+        .nth(2)
         .unwrap()
         .parse()
         .unwrap();

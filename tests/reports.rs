@@ -466,6 +466,7 @@ fn comparison_figures_frame_the_circles_average_the_heading_and_caption_the_sett
     assert!(xt.len() >= 3 && yt.len() >= 3, "{xt:?} {yt:?}");
     let radius: f64 = row(&html, "turn.steady_turn_radius_m")
         .iter()
+        .skip(1) // the unit
         .take(2)
         .map(|c| c.parse::<f64>().unwrap())
         .fold(0.0, f64::max);

@@ -35,7 +35,7 @@ pub const TIMEOUT: Duration = Duration::from_secs(60);
 /// What to tell someone who has no Chromium.
 pub const MISSING: &str = "headless Chromium not found: install Debian's `chromium` package \
      (`apt-get install chromium`; CI installs it), or point ROBOSALMON_CHROMIUM at a Chromium \
-     binary; set ROBOSALMON_SKIP_BROWSER=1 to skip browser checks instead";
+     binary";
 
 /// Flags for every run, besides `--user-data-dir` and `--dump-dom <url>`.
 const FLAGS: &[&str] = &[
@@ -196,20 +196,24 @@ fn is_executable(p: &Path) -> bool {
     }
 }
 
-/// For a test that needs Chromium: its path, or `None` (after a note on stderr) when it is
-/// missing and `ROBOSALMON_SKIP_BROWSER=1`.
+/// For a test that needs Chromium: its path, or `None` when it is missing. A missing Chromium
+/// skips the browser checks with one line per test binary, unless `ROBOSALMON_REQUIRE_BROWSER=1`
+/// (CI sets it), which makes it a failure.
 ///
 /// # Panics
-/// When Chromium is missing and `ROBOSALMON_SKIP_BROWSER` is not `1`, with [`MISSING`].
+/// When Chromium is missing and `ROBOSALMON_REQUIRE_BROWSER` is `1`, with [`MISSING`].
 pub fn require_chromium(test: &str) -> Option<PathBuf> {
+    static SKIP_NOTE: std::sync::Once = std::sync::Once::new();
     if let Some(path) = chromium() {
         return Some(path);
     }
-    if std::env::var_os("ROBOSALMON_SKIP_BROWSER").is_some_and(|v| v == "1") {
-        eprintln!("note: {test}: skipped, ROBOSALMON_SKIP_BROWSER=1 and no headless Chromium");
-        return None;
+    if std::env::var_os("ROBOSALMON_REQUIRE_BROWSER").is_some_and(|v| v == "1") {
+        panic!("{test}: {MISSING} (ROBOSALMON_REQUIRE_BROWSER=1)");
     }
-    panic!("{test}: {MISSING}");
+    SKIP_NOTE.call_once(|| {
+        eprintln!("skipped: browser checks (no headless Chromium found; install Debian's `chromium` to run them)");
+    });
+    None
 }
 
 /// Opens `html` (a file path) in headless Chromium and returns what it found.

@@ -1,0 +1,219 @@
+//! The README works as written. Every fenced block of README.md is checked by its info
+//! string:
+//!
+//! - `sh`: each command runs, in order, in a fresh folder set up by `robosalmon init` (the
+//!   built-in data files and example studies), and must succeed. `cargo run --release -- ARGS`
+//!   runs this build's binary with ARGS; a `run` without `--budget` gets `--budget 6`, so
+//!   the long studies stay quick (their full runs are the README's measured results).
+//!   `cargo test --release` is this very test run and is not repeated.
+//! - `sh mpi`: needs the `mpi` feature and `mpirun`; `tests/mpi.rs` runs those commands'
+//!   equivalents in CI, so here they are only required to name the binary and a shipped study.
+//! - `toml`: a whole file. A vehicle file (`kind = "tendon"` / `"propeller"`) must load
+//!   (`robosalmon keys`); a study, comparison or identification file must run (budget 6).
+//! - `toml partial`: an excerpt; it must be valid TOML.
+//! - `text`: output or a listing; not run.
+//!
+//! A block with any other info string fails the test, so a new block cannot go unchecked.
+
+use std::path::Path;
+use std::process::Command;
+
+/// One fenced block: its first line's number, its info string and its text.
+struct Block {
+    line: usize,
+    info: String,
+    body: String,
+}
+
+fn blocks(readme: &str) -> Vec<Block> {
+    let mut out = Vec::new();
+    let mut open: Option<Block> = None;
+    for (i, l) in readme.lines().enumerate() {
+        if let Some(rest) = l.strip_prefix("```") {
+            match open.take() {
+                Some(b) => out.push(b),
+                None => {
+                    open = Some(Block {
+                        line: i + 1,
+                        info: rest.trim().to_string(),
+                        body: String::new(),
+                    });
+                }
+            }
+        } else if let Some(b) = open.as_mut() {
+            b.body.push_str(l);
+            b.body.push('\n');
+        }
+    }
+    assert!(open.is_none(), "README.md: a fenced block is not closed");
+    out
+}
+
+/// The commands of a shell block: continuation lines joined, comments and blank lines
+/// dropped, each split into words (double and single quotes group).
+fn commands(body: &str) -> Vec<Vec<String>> {
+    let joined = body.replace("\\\n", " ");
+    let mut out = Vec::new();
+    for line in joined.lines() {
+        let mut words = Vec::new();
+        let mut word = String::new();
+        let mut quote: Option<char> = None;
+        let mut has_word = false;
+        for c in line.chars() {
+            match (quote, c) {
+                (Some(q), c) if c == q => quote = None,
+                (Some(_), c) => word.push(c),
+                (None, '"' | '\'') => {
+                    quote = Some(c);
+                    has_word = true;
+                }
+                (None, '#') if !has_word => break,
+                (None, c) if c.is_whitespace() => {
+                    if has_word {
+                        words.push(std::mem::take(&mut word));
+                        has_word = false;
+                    }
+                }
+                (None, c) => {
+                    word.push(c);
+                    has_word = true;
+                }
+            }
+        }
+        if has_word {
+            words.push(word);
+        }
+        if !words.is_empty() {
+            out.push(words);
+        }
+    }
+    out
+}
+
+fn robosalmon(cwd: &Path, args: &[String], what: &str) {
+    let o = Command::new(env!("CARGO_BIN_EXE_robosalmon"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs");
+    assert!(
+        o.status.success(),
+        "{what}: `robosalmon {}` failed:\n{}",
+        args.join(" "),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// `args` with `--budget 6` appended to a `run` that has none.
+fn quick(mut args: Vec<String>) -> Vec<String> {
+    if args.first().is_some_and(|a| a == "run") && !args.iter().any(|a| a == "--budget") {
+        args.extend(["--budget".to_string(), "6".to_string()]);
+    }
+    args
+}
+
+fn run_shell(cwd: &Path, b: &Block) {
+    for cmd in commands(&b.body) {
+        let what = format!("README.md:{}", b.line);
+        let words: Vec<&str> = cmd.iter().map(String::as_str).collect();
+        match words.as_slice() {
+            ["cargo", "run", "--release", "--", ..] => {
+                robosalmon(cwd, &quick(cmd[4..].to_vec()), &what);
+            }
+            ["cargo", "test", "--release"] => {}
+            _ => panic!("{what}: no rule to check `{}`", cmd.join(" ")),
+        }
+    }
+}
+
+fn check_mpi(b: &Block) {
+    for cmd in commands(&b.body) {
+        let line = cmd.join(" ");
+        let ok = line.starts_with("cargo build --release --features mpi")
+            || ((line.starts_with("mpirun") || line.starts_with("srun"))
+                && line.contains("target/release/robosalmon run studies/")
+                && cmd
+                    .last()
+                    .is_some_and(|s| Path::new(env!("CARGO_MANIFEST_DIR")).join(s).is_file()));
+        assert!(ok, "README.md:{}: unexpected MPI command `{line}`", b.line);
+    }
+}
+
+fn check_toml(cwd: &Path, b: &Block, n: usize) {
+    let what = format!("README.md:{}", b.line);
+    let table: toml::Table = b
+        .body
+        .parse()
+        .unwrap_or_else(|e| panic!("{what}: not valid TOML: {e}"));
+    if b.info == "toml partial" {
+        return;
+    }
+    let kind = table
+        .get("kind")
+        .and_then(|k| k.as_str())
+        .unwrap_or("optimise");
+    if matches!(kind, "tendon" | "propeller") {
+        let file = cwd.join(format!("data/vehicles/readme_{n}.toml"));
+        std::fs::write(&file, &b.body).unwrap();
+        robosalmon(cwd, &["keys".into(), file.to_string_lossy().into()], &what);
+    } else {
+        let file = cwd.join(format!("studies/readme_{n}.toml"));
+        std::fs::write(&file, &b.body).unwrap();
+        let out = cwd.join(format!("reports/readme_{n}"));
+        let args = vec![
+            "run".to_string(),
+            file.to_string_lossy().into(),
+            "--out".into(),
+            out.to_string_lossy().into(),
+        ];
+        robosalmon(cwd, &quick(args), &what);
+    }
+}
+
+#[test]
+fn every_command_and_snippet_of_the_readme_works() {
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
+        .expect("README.md");
+    let tmp = tempfile::tempdir().unwrap();
+    let cwd = tmp.path().join("work");
+    robosalmon(
+        tmp.path(),
+        &["init".into(), cwd.to_string_lossy().into()],
+        "init",
+    );
+    let all = blocks(&readme);
+    let (mut shell, mut snippets) = (0, 0);
+    for (n, b) in all.iter().enumerate() {
+        match b.info.as_str() {
+            "sh" => {
+                run_shell(&cwd, b);
+                shell += 1;
+            }
+            "sh mpi" => check_mpi(b),
+            "toml" | "toml partial" => {
+                check_toml(&cwd, b, n);
+                snippets += 1;
+            }
+            "text" => {}
+            other => panic!(
+                "README.md:{}: fenced block with info string `{other}`; use sh, sh mpi, toml, toml partial or text",
+                b.line
+            ),
+        }
+    }
+    assert!(
+        shell >= 4 && snippets >= 3,
+        "{shell} shell blocks, {snippets} TOML"
+    );
+}
+
+#[test]
+fn shell_words_are_split_as_a_shell_would() {
+    let c =
+        commands("cargo run -- compare a b \\\n  --labels \"x,y z\" # note\n\n# only a comment\n");
+    assert_eq!(c.len(), 1);
+    assert_eq!(
+        c[0],
+        ["cargo", "run", "--", "compare", "a", "b", "--labels", "x,y z"]
+    );
+}
