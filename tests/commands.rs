@@ -311,3 +311,29 @@ fn synth_writes_under_reports_by_default() {
         );
     }
 }
+
+/// A comparison flags runs whose metrics do not mean what their names say, on the console and
+/// in its report: a servo horn 1° off centre makes the tendon vehicle veer during the zig-zag's
+/// straight approach; the propeller vehicle (no such key) is not flagged.
+#[test]
+fn a_comparison_reports_the_validity_warnings_of_its_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("cmp");
+    let stdout = run_ok(&[
+        "compare",
+        "tendon",
+        "propeller",
+        "--set",
+        "drive.trim_deg=1",
+        "--maneuvers",
+        "zigzag",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let flagged: Vec<&str> = stdout.lines().filter(|l| l.contains("drifted")).collect();
+    assert_eq!(flagged.len(), 1, "{stdout}");
+    assert!(flagged[0].starts_with("warning: tendon — zigzag: the heading drifted"));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("Validity warnings"), "{md}");
+    assert!(md.contains("tendon — zigzag: the heading drifted"));
+}

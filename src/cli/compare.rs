@@ -115,6 +115,9 @@ pub fn comparison(
             }
         }
     }
+    for w in stored.validity_warnings() {
+        s.push_str(&format!("warning: {w}\n"));
+    }
     s.push_str(&format!(
         "wrote {} ({} figures) and report.md in {:.1} s\n",
         dir.join("report.html").display(),

@@ -1,4 +1,4 @@
-//! Goodness of fit against the stated noise (docs/model.md §9): whether the residuals look like
+//! Goodness of fit against the stated noise (docs/model.md §10.1): whether the residuals look like
 //! the measurement noise the study file states, or like a model that cannot explain the data.
 //!
 //! Two checks, each with its threshold stated:

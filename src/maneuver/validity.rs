@@ -1,4 +1,4 @@
-//! Validity checks of a manoeuvre's result (docs/model.md §8.4): a metric can be computed and
+//! Validity checks of a manoeuvre's result (docs/model.md §8.3): a metric can be computed and
 //! still not mean what its name says. Each check reads a diagnostic metric that the manoeuvre
 //! records beside its results and warns when the diagnostic passes a stated limit:
 //!

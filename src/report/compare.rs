@@ -191,6 +191,13 @@ pub fn sections(
         doc.push(Block::Para("Failed runs (their metrics show as —):".into()));
         doc.push(Block::List(failed));
     }
+    let warnings = s.validity_warnings();
+    if !warnings.is_empty() {
+        doc.push(Block::Para(
+            "Validity warnings (the metrics above are computed but do not mean what their names say; docs/model.md §8.3):".into(),
+        ));
+        doc.push(Block::List(warnings));
+    }
     doc.push(Block::Heading(2, "Model, settings and run time".into()));
     doc.push(Block::Table {
         caption: String::new(),

@@ -92,6 +92,28 @@ pub struct Stored {
     pub vehicles: Vec<StoredVehicle>,
 }
 
+impl Stored {
+    /// The manoeuvre validity warnings of every vehicle's runs, read from the stored metrics
+    /// ([`crate::maneuver::validity`]), each as `label — warning`.
+    #[must_use]
+    pub fn validity_warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for v in &self.vehicles {
+            for r in &v.runs {
+                let list: Vec<(&str, f64)> = r
+                    .metrics
+                    .iter()
+                    .map(|(k, x)| (k.as_str(), x.unwrap_or(f64::NAN)))
+                    .collect();
+                for w in crate::maneuver::validity::warnings(r.maneuver, &list) {
+                    out.push(format!("{} — {w}", v.label));
+                }
+            }
+        }
+        out
+    }
+}
+
 /// The time-series columns of `traces.parquet` after `vehicle` (its index) and `maneuver`
 /// (its name): SI units, angles in degrees.
 pub const TRACE_COLUMNS: [&str; 9] = [
