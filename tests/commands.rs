@@ -336,4 +336,20 @@ fn a_comparison_reports_the_validity_warnings_of_its_runs() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("Validity warnings"), "{md}");
     assert!(md.contains("tendon — zigzag: the heading drifted"));
+    // A metric that does not apply is a dash with its reason, never 0.
+    let surge = tempfile::tempdir().unwrap();
+    run_ok(&[
+        "compare",
+        "tendon",
+        "propeller",
+        "--maneuvers",
+        "surge",
+        "--out",
+        surge.path().join("c").to_str().unwrap(),
+    ]);
+    let md = std::fs::read_to_string(surge.path().join("c/report.md")).unwrap();
+    assert!(
+        md.contains("propeller — surge.servo_amplitude_deg: does not apply"),
+        "{md}"
+    );
 }

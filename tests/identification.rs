@@ -139,6 +139,30 @@ fn fit_surge_writes_every_output_and_recovers_the_synthetic_truth() {
         .unwrap()
         .iter()
         .any(|w| w.as_str().unwrap().contains("correlated")));
+    // The figures say what they show: the correlation matrix labels its rows and columns with
+    // the parameters and has a colour bar on [−1, 1]; the residual panels are in units of σ,
+    // not of the channel; every PNG is at print resolution (1600 × 1200).
+    let corr = std::fs::read_to_string(out.join("correlation.svg")).unwrap();
+    for p in s["parameters"].as_array().unwrap() {
+        let key = p["key"].as_str().unwrap();
+        assert!(
+            corr.matches(key).count() >= 2,
+            "{key}: a row and a column label"
+        );
+    }
+    assert!(corr.contains("correlation ρ"), "the colour bar's label");
+    let resid = std::fs::read_to_string(out.join("residual_surge_1_00hz_u_m_s.svg")).unwrap();
+    assert!(resid.contains("residual / σ"), "the residual axis is in σ");
+    assert!(
+        !resid.contains("(m/s)"),
+        "not labelled in the channel's unit"
+    );
+    let png = std::fs::read(out.join("correlation.png")).unwrap();
+    let (w, h) = (
+        u32::from_be_bytes(png[16..20].try_into().unwrap()),
+        u32::from_be_bytes(png[20..24].try_into().unwrap()),
+    );
+    assert!(w >= 1600 && h >= 1200, "{w} × {h}");
     // fit.toml is a vehicle file.
     let sim = tmp.path().join("sim");
     let o = bin(&[

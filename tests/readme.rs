@@ -217,3 +217,41 @@ fn shell_words_are_split_as_a_shell_would() {
         ["cargo", "run", "--", "compare", "a", "b", "--labels", "x,y z"]
     );
 }
+
+/// The project speaks for itself: no file cites a document outside the repository (the model
+/// reference is `docs/model.md`).
+#[test]
+fn no_file_cites_a_document_outside_the_repository() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // Spelt in pieces so that this file does not match itself.
+    let outside = [["physics", ".md"].concat(), ["../", "shared/"].concat()];
+    let mut stack: Vec<std::path::PathBuf> = [
+        "README.md",
+        "src",
+        "tests",
+        "docs",
+        "studies",
+        "data",
+        "benches",
+        "fuzz",
+        ".ci",
+    ]
+    .iter()
+    .map(|p| root.join(p))
+    .collect();
+    let mut read = 0;
+    while let Some(p) = stack.pop() {
+        if p.is_dir() {
+            if p.file_name().is_some_and(|n| n == "target") {
+                continue;
+            }
+            stack.extend(std::fs::read_dir(&p).unwrap().map(|e| e.unwrap().path()));
+        } else if let Ok(text) = std::fs::read_to_string(&p) {
+            read += 1;
+            for o in &outside {
+                assert!(!text.contains(o.as_str()), "{} cites {o}", p.display());
+            }
+        }
+    }
+    assert!(read > 100, "{read} files read");
+}

@@ -191,6 +191,13 @@ pub fn sections(
         doc.push(Block::Para("Failed runs (their metrics show as —):".into()));
         doc.push(Block::List(failed));
     }
+    let undefined = s.undefined_metrics();
+    if !undefined.is_empty() {
+        doc.push(Block::Para(
+            "Metrics shown as — in runs that succeeded:".into(),
+        ));
+        doc.push(Block::List(undefined));
+    }
     let warnings = s.validity_warnings();
     if !warnings.is_empty() {
         doc.push(Block::Para(

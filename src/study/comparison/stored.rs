@@ -112,6 +112,26 @@ impl Stored {
         }
         out
     }
+
+    /// Every metric left undefined (null) by a run that succeeded, with why
+    /// ([`crate::maneuver::validity::undefined_reason`]), each as `label — maneuver.metric: why`.
+    #[must_use]
+    pub fn undefined_metrics(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for v in &self.vehicles {
+            for r in v.runs.iter().filter(|r| r.error.is_none()) {
+                for (k, _) in r.metrics.iter().filter(|(_, x)| x.is_none()) {
+                    out.push(format!(
+                        "{} — {}.{k}: {}",
+                        v.label,
+                        r.maneuver.name(),
+                        crate::maneuver::validity::undefined_reason(r.maneuver, k)
+                    ));
+                }
+            }
+        }
+        out
+    }
 }
 
 /// The time-series columns of `traces.parquet` after `vehicle` (its index) and `maneuver`
