@@ -230,6 +230,12 @@ fn compare_set_changes_every_vehicle_with_the_key_and_only_those() {
         "--out",
         &out("a"),
     ]);
+    // A metric that does not apply is a dash with its reason, never 0.
+    let md = std::fs::read_to_string(d.path().join("a/report.md")).unwrap();
+    assert!(
+        md.contains("propeller — surge.servo_amplitude_deg: does not apply"),
+        "{md}"
+    );
     // A tendon key applies to the tendon vehicle only: the propeller vehicle has none.
     let set = run_ok(&[
         "compare",
@@ -336,20 +342,4 @@ fn a_comparison_reports_the_validity_warnings_of_its_runs() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("Validity warnings"), "{md}");
     assert!(md.contains("tendon — zigzag: the heading drifted"));
-    // A metric that does not apply is a dash with its reason, never 0.
-    let surge = tempfile::tempdir().unwrap();
-    run_ok(&[
-        "compare",
-        "tendon",
-        "propeller",
-        "--maneuvers",
-        "surge",
-        "--out",
-        surge.path().join("c").to_str().unwrap(),
-    ]);
-    let md = std::fs::read_to_string(surge.path().join("c/report.md")).unwrap();
-    assert!(
-        md.contains("propeller — surge.servo_amplitude_deg: does not apply"),
-        "{md}"
-    );
 }
