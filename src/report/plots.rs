@@ -443,7 +443,11 @@ fn draw_chart<DB: DrawingBackend>(
                 } else {
                     color
                 };
-                Circle::new((x, y), 3 * k, c.mix(0.8).filled())
+                if s.light {
+                    Circle::new((x, y), 3 * k, c.mix(0.8).stroke_width(k))
+                } else {
+                    Circle::new((x, y), 3 * k, c.mix(0.8).filled())
+                }
             }))?
         } else {
             let (style, pts) = if s.light {
@@ -476,7 +480,12 @@ fn draw_chart<DB: DrawingBackend>(
             } else {
                 color
             };
-            anno.legend(move |(x, y)| Circle::new((x + 10 * ki, y), 4 * k, c.filled()));
+            let style = if s.light {
+                c.stroke_width(k)
+            } else {
+                c.filled()
+            };
+            anno.legend(move |(x, y)| Circle::new((x + 10 * ki, y), 4 * k, style));
         } else {
             // Two dashes or one line.
             let (first, second) = if s.dashed {

@@ -126,14 +126,21 @@ pub(super) fn add(
             vec![(0, 1, None)]
         };
         let front: Vec<usize> = ok.iter().copied().filter(|&i| pareto[i] > 0.5).collect();
+        // Designs that violate a constraint are on no front: drawn hollow, apart from the
+        // feasible dominated ones.
+        let violation = f64_column(df, "violation");
+        let (feasible, infeasible): (Vec<usize>, Vec<usize>) = ok
+            .iter()
+            .partition(|&&i| violation[i].is_nan() || violation[i] <= 0.0);
         let chosen: Vec<usize> = best_row.into_iter().collect();
         let pick = |rows: &[usize], c: &[f64]| rows.iter().map(|&i| c[i]).collect::<Vec<f64>>();
         for (a, b, c) in panels {
             let (ca, cb) = (f64_column(df, &m[a]), f64_column(df, &m[b]));
             let third = c.map(|c| pick(&front, &f64_column(df, &m[c])));
+            let (ix, iy) = (pick(&infeasible, &ca), pick(&infeasible, &cb));
             let (ax, ay, fx, fy, bx, by) = (
-                pick(&ok, &ca),
-                pick(&ok, &cb),
+                pick(&feasible, &ca),
+                pick(&feasible, &cb),
                 pick(&front, &ca),
                 pick(&front, &cb),
                 pick(&chosen, &ca),
@@ -171,6 +178,15 @@ pub(super) fn add(
                     y_label: &labels[b],
                     series: vec![
                         Series {
+                            label: "infeasible (violates a constraint)",
+                            x: &ix,
+                            y: &iy,
+                            markers: true,
+                            light: true,
+                            color: Some(REFERENCE),
+                            ..Default::default()
+                        },
+                        Series {
                             label: "dominated",
                             x: &ax,
                             y: &ay,
@@ -206,7 +222,7 @@ pub(super) fn add(
             let colour = c.map_or(String::new(), |c| {
                 format!(", coloured by `{}` (scale at the right)", m[c])
             });
-            fig(stem, svg, format!("`{}` against `{}` in their own units and signs: every feasible evaluation (grey), the designs non-dominated over all objectives{colour}, and the chosen compromise (large diamond; nearest the ideal point).", m[b], m[a]));
+            fig(stem, svg, format!("`{}` against `{}` in their own units and signs: every feasible evaluation (grey), the evaluations that violate a constraint (hollow grey), the designs non-dominated over all objectives{colour}, and the chosen compromise (large diamond; nearest the ideal point).", m[b], m[a]));
         }
     }
     // Parallel coordinates over the continuous variables and the objectives (DOE: responses).
