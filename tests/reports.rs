@@ -345,6 +345,30 @@ fn every_study_kind_writes_a_report_that_rebuilds_from_its_tables() {
                 }
                 // Real units and signs: the speeds on the axis are positive m/s.
                 let svg = std::fs::read_to_string(out.join("pareto.svg")).unwrap();
+                // Every successful design that violates the drift constraint is drawn hollow
+                // (and once more in the legend), none of the feasible ones.
+                let csv = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+                let head = common::cli::csv_cells(csv.lines().next().unwrap());
+                let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+                let (status, violation) = (col("status"), col("violation"));
+                let infeasible = csv
+                    .lines()
+                    .skip(1)
+                    .map(common::cli::csv_cells)
+                    .filter(|c| {
+                        c[status] == "ok" && c[violation].parse::<f64>().unwrap_or(0.0) > 0.0
+                    })
+                    .count();
+                let hollow = svg
+                    .split("<circle")
+                    .skip(1)
+                    .filter(|c| c.split('>').next().unwrap_or("").contains("fill=\"none\""))
+                    .count();
+                assert_eq!(
+                    hollow,
+                    infeasible + 1,
+                    "hollow markers against infeasible rows"
+                );
                 let (xt, _) = ticks(&svg);
                 assert!(xt.iter().all(|t| t.1 > 0.0 && t.1 < 2.0), "{xt:?}");
             }
