@@ -210,8 +210,14 @@ pub fn require_chromium(test: &str) -> Option<PathBuf> {
     if std::env::var_os("ROBOSALMON_REQUIRE_BROWSER").is_some_and(|v| v == "1") {
         panic!("{test}: {MISSING} (ROBOSALMON_REQUIRE_BROWSER=1)");
     }
+    // Written to the stderr stream itself, not through `eprintln!`, which the test harness
+    // captures and hides for a passing test.
     SKIP_NOTE.call_once(|| {
-        eprintln!("skipped: browser checks (no headless Chromium found; install Debian's `chromium` to run them)");
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "skipped: browser checks (no headless Chromium found; install Debian's `chromium` to run them)"
+        );
     });
     None
 }
