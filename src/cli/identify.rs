@@ -53,17 +53,48 @@ pub fn identify(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Re
             id.dropped
         ));
     }
-    let mut t = Table::new(["parameter", "unit", "initial", "fitted", "± (95 %)"]);
+    s.push_str(&format!("{}\n", fit.goodness.verdict));
+    let mut t = Table::new([
+        "parameter",
+        "unit",
+        "initial",
+        "fitted",
+        "± (95 %, linearised)",
+        "headline 95 % interval",
+        "from",
+    ]);
     for (i, q) in id.file.parameters.iter().enumerate() {
+        let h = &fit.headline[i];
         t.push([
             q.key.clone(),
             unit(&q.key),
             value(id.initial[i]),
             value(fit.best.theta[i]),
             significant(u.ci95[i], 2),
+            format!("[{}, {}]", value(h.ci95[0]), value(h.ci95[1])),
+            h.kind.clone(),
         ]);
     }
     s.push_str(&t.render("  "));
+    let (df, dv) = fit.step_check.steps();
+    if let Some(l) = fit.step_check.levels.last() {
+        s.push_str(&format!(
+            "steps {} / {} ms: at half of them the estimates move by at most {:.2} SE ({}){}\n",
+            1e3 * df,
+            1e3 * dv,
+            l.max_shift_se(),
+            if fit.step_check.converged {
+                "step-converged"
+            } else {
+                "NOT step-converged"
+            },
+            if fit.step_check.refinements > 0 {
+                format!(", after {} refinement(s)", fit.step_check.refinements)
+            } else {
+                String::new()
+            }
+        ));
+    }
     if let Ok(e) = &fit.first_estimate {
         s.push_str(&format!(
             "first estimate (linear surge equation, Clarabel, m + m_a = {:.3} kg): thrust scale {:.3} N·s², effective drag {:.3} kg/m ({} windows)\n",

@@ -1,9 +1,14 @@
 //! The multi-start fit driver: the starts (initial design plus a seeded Latin hypercube)
-//! through the studies' evaluator, Levenberg–Marquardt on the best of them, then the
-//! uncertainty, the identifiability warnings, the profiles and the linear first estimate.
+//! through the studies' evaluator, Levenberg–Marquardt on the best of them, the step check
+//! (and refinement), then the uncertainty, the goodness of fit, the resampling interval, the
+//! identifiability warnings, the profiles, the headline intervals and the linear first
+//! estimate.
 
+use super::goodness::Goodness;
 use super::linear;
 use super::lm::{cost, levenberg_marquardt, LmResult};
+use super::resample::{resample, Method, Resampling};
+use super::steps::{check_and_refine, StepCheck, SHIFT_LIMIT_SE};
 use super::spec::Identification;
 use super::uncertainty::{identifiability_warnings, profile, uncertainty, Profile, Uncertainty};
 
@@ -85,6 +90,75 @@ pub struct FitResult {
     /// The linear first estimate of the surge coefficients (tendon forward runs only), or why
     /// there is none.
     pub first_estimate: Result<linear::SurgeEstimate, String>,
+    /// Goodness of fit against the stated noise, with its misfit verdict.
+    pub goodness: Goodness,
+    /// The run-level resampling interval, or `None` when the study asks for none or the data
+    /// have a single unit.
+    pub resampling: Option<Resampling>,
+    /// The step check at half the simulation steps (and any refinement).
+    pub step_check: StepCheck,
+    /// The simulation steps (fast, vehicle; s) of the estimate when the refinement changed
+    /// them, else `None` (the vehicle file's).
+    pub steps: Option<(f64, f64)>,
+    /// The headline 95 % interval of each parameter ([`headline`]).
+    pub headline: Vec<Headline>,
+}
+
+/// The interval a fit reports first for one parameter, and which one it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Headline {
+    /// The 95 % interval, low end first, clipped to the parameter's bounds.
+    pub ci95: [f64; 2],
+    /// Which interval it is: `linearised`, `profile` or the resampling method.
+    pub kind: String,
+}
+
+/// The headline interval of parameter `k`: the widest credible one. Without misfit that is
+/// the wider of the linearised and the profile interval (when profiled with both ends
+/// found); with misfit the resampling interval also competes, since only it includes the
+/// model error. The widest is clipped to the bounds `(lower, upper)`, which a fit never
+/// leaves.
+#[must_use]
+pub fn headline(
+    k: usize,
+    best: &LmResult,
+    linear_half: f64,
+    profile: Option<[f64; 2]>,
+    resampling: Option<(&str, [f64; 2])>,
+    misfit: bool,
+    (lower, upper): (f64, f64),
+) -> Headline {
+    let th = best.theta[k];
+    let mut out = ([th - linear_half, th + linear_half], "linearised".to_string());
+    let wider = |a: [f64; 2], b: &[f64; 2]| {
+        a.iter().all(|x| x.is_finite()) && (a[1] - a[0] > b[1] - b[0] || b[1].is_nan())
+    };
+    if let Some(p) = profile {
+        if wider(p, &out.0) {
+            out = (p, "profile".into());
+        }
+    }
+    if misfit {
+        if let Some((kind, r)) = resampling {
+            if wider(r, &out.0) {
+                out = (r, kind.to_string());
+            }
+        }
+    }
+    Headline {
+        ci95: [out.0[0].max(lower), out.0[1].min(upper)],
+        kind: out.1,
+    }
+}
+
+/// How a resampling interval is named as a headline: `jackknife over 5 runs`.
+#[must_use]
+pub fn resampling_kind(method: Method, units: &str) -> String {
+    match method {
+        Method::Jackknife => format!("jackknife over {units}"),
+        Method::Bootstrap => format!("bootstrap over {units}"),
+        Method::None => "none".into(),
+    }
 }
 
 /// Runs the identification.
@@ -182,10 +256,41 @@ pub fn fit_with(
         }
     }
     let best = best.ok_or("every start failed to simulate")?;
+    // The steps: checked at half, and refined when the study asks.
+    let (work, best, step_check, n) = check_and_refine(id, best, &spans)?;
+    evaluations += n;
+    let id = &work;
+    let f = |th: &[f64]| id.residuals(th);
     let unc = uncertainty(&best, &spans);
     let mut warnings = identifiability_warnings(&id.file.parameters, &best, &unc, &spans);
     let blocks = id.residual_blocks(&best.theta)?;
-    warnings.extend(super::goodness::warnings(unc.s2, unc.dof, &blocks));
+    let goodness = Goodness::new(unc.s2, unc.dof, &blocks);
+    warnings.extend(super::goodness::warnings(&goodness));
+    if !step_check.error.is_empty() {
+        warnings.push(format!(
+            "the step check at half the simulation steps could not be made: {}",
+            step_check.error
+        ));
+    } else if !step_check.converged {
+        let (df, dv) = step_check.steps();
+        let level = step_check.levels.last().map_or(f64::NAN, |l| l.max_shift_se());
+        warnings.push(format!(
+            "not step-converged: at half the simulation steps ({} / {} ms) the estimate would move by up to {level:.2} standard errors (limit {SHIFT_LIMIT_SE}); refit with refine_steps = true or smaller sim.dt_fast_s and sim.dt_vehicle_s",
+            0.5e3 * df,
+            0.5e3 * dv
+        ));
+    }
+    let resampling = resample(id, &best, &id.file.resampling)?;
+    if let Some(r) = &resampling {
+        evaluations += r.evaluations;
+    }
+    if goodness.misfit && resampling.is_none() {
+        warnings.push(if id.file.resampling.method == Method::None {
+            "misfit, but the study asks for no resampling interval: the headline intervals are the linearised ones and understate the uncertainty".to_string()
+        } else {
+            "misfit, but the data have a single resampling unit: the headline intervals are the linearised ones and understate the uncertainty".to_string()
+        });
+    }
     let mut profiles = Vec::new();
     for key in &id.file.profile {
         let k = id
@@ -214,7 +319,35 @@ pub fn fit_with(
             Err("the first estimate needs tail-frequency runs (tendon vehicle)".into())
         }
     };
+    let kind = resampling
+        .as_ref()
+        .map(|r| resampling_kind(r.method, &r.units));
+    let headline = (0..p)
+        .map(|k| {
+            let key = &id.file.parameters[k].key;
+            headline(
+                k,
+                &best,
+                unc.ci95[k],
+                profiles
+                    .iter()
+                    .find(|q| &q.key == key)
+                    .map(|q| [q.low, q.high]),
+                resampling
+                    .as_ref()
+                    .zip(kind.as_deref())
+                    .map(|(r, kind)| (kind, r.ci95[k])),
+                goodness.misfit,
+                (lo[k], hi[k]),
+            )
+        })
+        .collect();
     Ok(FitResult {
+        goodness,
+        resampling,
+        steps: id.steps,
+        step_check,
+        headline,
         first_estimate,
         best,
         uncertainty: unc,

@@ -27,10 +27,12 @@ mod lm;
 pub mod model;
 pub mod next_test;
 mod spec;
+pub mod resample;
+pub mod steps;
 mod summary;
 mod uncertainty;
 
-pub use fit::{fit, fit_with, FitResult, StartCost};
+pub use fit::{fit, fit_with, headline, resampling_kind, FitResult, Headline, StartCost};
 pub use lm::{levenberg_marquardt, LmResult, ResidualFn};
 pub use spec::{ChannelSpec, Identification, IdentifyFile, ParameterSpec};
 pub(crate) use summary::nan_as_null;

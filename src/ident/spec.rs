@@ -91,6 +91,14 @@ pub struct IdentifyFile {
     /// Output folder (default `reports/<name>`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub out: Option<String>,
+    /// The run-level resampling interval (`[resampling]`; default a leave-one-out jackknife).
+    #[serde(default)]
+    pub resampling: super::resample::ResamplingSpec,
+    /// When the step check finds the estimate would move by more than
+    /// [`super::steps::SHIFT_LIMIT_SE`] standard errors at half the simulation steps, refit at
+    /// the halved steps (up to [`super::steps::MAX_REFINEMENTS`] times) instead of only warning.
+    #[serde(default)]
+    pub refine_steps: bool,
 }
 
 fn default_starts() -> usize {
@@ -123,6 +131,9 @@ pub struct Identification {
     pub channels: Vec<(Channel, f64)>,
     /// Start value of each free parameter: its `initial`, else the vehicle file's value.
     pub initial: Vec<f64>,
+    /// Simulation steps (fast, vehicle; s) that replace the vehicle file's, as the step check
+    /// and its refinement set them ([`Identification::at_steps`]); `None` keeps the file's.
+    pub steps: Option<(f64, f64)>,
 }
 
 fn channel_of(name: &str) -> Option<(Channel, f64)> {
@@ -250,6 +261,9 @@ impl Identification {
             if value > limit {
                 return Err(err(key, 0, key.into(), format!("{value}: at most {limit}")));
             }
+        }
+        if let Err((key, message)) = file.resampling.check() {
+            return Err(err(key, 0, format!("resampling.{key}"), message));
         }
         for (i, p) in file.parameters.iter().enumerate() {
             if p.prior_mean.is_some_and(|m| !m.is_finite())
@@ -459,7 +473,42 @@ impl Identification {
             dropped,
             channels,
             initial,
+            steps: None,
         })
+    }
+
+    /// The simulation steps (fast, vehicle; s) the fit simulates with.
+    #[must_use]
+    pub fn sim_steps(&self) -> (f64, f64) {
+        self.steps
+            .unwrap_or((self.baseline.sim.dt_fast_s, self.baseline.sim.dt_vehicle_s))
+    }
+
+    /// The same problem simulated at steps `dt_fast_s` and `dt_vehicle_s` (s).
+    ///
+    /// # Errors
+    /// Steps the vehicle or a run's length does not allow.
+    pub fn at_steps(&self, dt_fast_s: f64, dt_vehicle_s: f64) -> Result<Self, String> {
+        let mut out = self.clone();
+        out.steps = Some((dt_fast_s, dt_vehicle_s));
+        let cfg = out.vehicle(&out.initial)?;
+        cfg.sim.substeps().map_err(|e| e.to_string())?;
+        for r in &out.runs {
+            let last = r.t_s.last().copied().unwrap_or(0.0);
+            cfg.sim
+                .check_run("t_s (last row)", last + cfg.sim.dt_vehicle_s)
+                .map_err(|e| format!("run `{}`: {e}", crate::error::shown(&r.id)))?;
+        }
+        Ok(out)
+    }
+
+    /// The same problem at both simulation steps halved.
+    ///
+    /// # Errors
+    /// As [`Identification::at_steps`].
+    pub fn halved_steps(&self) -> Result<Self, String> {
+        let (f, v) = self.sim_steps();
+        self.at_steps(0.5 * f, 0.5 * v)
     }
 
     /// Surge mass of the baseline vehicle, m + m_a = M₁₁ (kg): dry mass plus Lamb's added mass.
@@ -485,12 +534,18 @@ impl Identification {
     /// A value its key cannot take.
     pub(super) fn design(&self, theta: &[f64]) -> Result<Vec<Assignment>, String> {
         let spec = &self.baseline.spec;
-        self.file
+        let mut design = self
+            .file
             .parameters
             .iter()
             .zip(theta)
             .map(|(p, x)| Assignment::number(&spec.key_path(&p.key)?, *x))
-            .collect()
+            .collect::<Result<Vec<_>, String>>()?;
+        if let Some((f, v)) = self.steps {
+            design.push(Assignment::number(&spec.key_path("sim.dt_fast_s")?, f)?);
+            design.push(Assignment::number(&spec.key_path("sim.dt_vehicle_s")?, v)?);
+        }
+        Ok(design)
     }
 
     /// The vehicle with parameters `theta`.

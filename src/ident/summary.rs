@@ -11,7 +11,10 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::fit::FitResult;
+use super::goodness::Goodness;
+use super::resample::Method;
 use super::spec::Identification;
+use super::steps::StepCheck;
 
 /// What `summary.json` of an identification holds: the fit's statistics, its estimates with
 /// their intervals, the residuals per channel, the warnings and the profiles.
@@ -40,6 +43,10 @@ pub struct IdentSummary {
     pub evaluations: usize,
     /// The linear first estimate of the surge coefficients, or why there is none.
     pub first_estimate: FirstEstimate,
+    /// Goodness of fit against the stated noise and its misfit verdict (`null` in a folder
+    /// written before it was stored).
+    #[serde(default)]
+    pub goodness: Option<Goodness>,
     /// Levenberg–Marquardt iterations of the best start.
     pub iterations: usize,
     /// The folder's kind, always `identify` (what tells a report folder's kind).
@@ -51,6 +58,9 @@ pub struct IdentSummary {
     /// Residual variance factor s² (reduced χ²; ≈ 1 when the stated σ are right).
     #[serde(deserialize_with = "nan_as_null::one")]
     pub reduced_chi2: f64,
+    /// The resampling interval's method and units (`null` when none was made).
+    #[serde(default)]
+    pub resampling: Option<ResamplingSummary>,
     /// Data rows dropped on load under `drop_invalid`.
     pub rows_dropped: usize,
     /// Identifiers of the runs fitted, in data order.
@@ -58,6 +68,10 @@ pub struct IdentSummary {
     /// Cost of each start (the initial design first) before refinement.
     #[serde(deserialize_with = "nan_as_null::vec")]
     pub start_costs: Vec<f64>,
+    /// The step check at half the simulation steps (`null` in a folder written before it was
+    /// stored).
+    #[serde(default)]
+    pub step_check: Option<StepCheck>,
     /// Name of the identification study.
     pub study: String,
     /// Wall-clock time of the fit (s).
@@ -83,20 +97,56 @@ pub struct ChannelSummary {
     pub sigma_si: f64,
 }
 
-/// One free parameter's estimate and its linearised interval.
+/// How a resampling interval was made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResamplingSummary {
+    /// Residual evaluations spent on the refits.
+    pub evaluations: usize,
+    /// Refits that failed to simulate.
+    pub failed: usize,
+    /// `jackknife` or `bootstrap`.
+    pub method: Method,
+    /// Number of units g.
+    pub unit_count: usize,
+    /// The units, in words (`5 runs`).
+    pub units: String,
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+fn nan_pair() -> [f64; 2] {
+    [f64::NAN; 2]
+}
+
+/// One free parameter's estimate and its intervals.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ParameterSummary {
-    /// The 95 % interval θ ± t·SE, low end first.
+    /// The linearised 95 % interval θ ± t·SE, low end first.
     #[serde(deserialize_with = "nan_as_null::pair")]
     pub ci95: [f64; 2],
     /// The fitted value, in the vehicle file's units for the key.
     #[serde(deserialize_with = "nan_as_null::one")]
     pub estimate: f64,
+    /// Which interval is the headline one (`linearised`, `profile`, `jackknife over 5 runs`,
+    /// …; empty in a folder written before the headline was stored).
+    #[serde(default)]
+    pub headline: String,
+    /// The headline 95 % interval, clipped to the bounds (see `crate::ident::headline`).
+    #[serde(default = "nan_pair", deserialize_with = "nan_as_null::pair")]
+    pub headline_ci95: [f64; 2],
     /// The value the fit started from.
     #[serde(deserialize_with = "nan_as_null::one")]
     pub initial: f64,
     /// The vehicle-file key path of the parameter.
     pub key: String,
+    /// The resampling 95 % interval (NaN when none was made).
+    #[serde(default = "nan_pair", deserialize_with = "nan_as_null::pair")]
+    pub resampling_ci95: [f64; 2],
+    /// The resampling standard error (NaN when none was made).
+    #[serde(default = "nan", deserialize_with = "nan_as_null::one")]
+    pub resampling_std_err: f64,
     /// Standard error from s² (JᵀJ)⁻¹.
     #[serde(deserialize_with = "nan_as_null::one")]
     pub std_err: f64,
@@ -188,6 +238,7 @@ impl IdentSummary {
                     unavailable: why.clone(),
                 },
             },
+            goodness: Some(fit.goodness.clone()),
             iterations: fit.best.iterations,
             kind: "identify".into(),
             parameters: id
@@ -198,8 +249,12 @@ impl IdentSummary {
                 .map(|(i, q)| ParameterSummary {
                     ci95: [th[i] - u.ci95[i], th[i] + u.ci95[i]],
                     estimate: th[i],
+                    headline: fit.headline[i].kind.clone(),
+                    headline_ci95: fit.headline[i].ci95,
                     initial: id.initial[i],
                     key: q.key.clone(),
+                    resampling_ci95: fit.resampling.as_ref().map_or(nan_pair(), |r| r.ci95[i]),
+                    resampling_std_err: fit.resampling.as_ref().map_or(f64::NAN, |r| r.std_err[i]),
                     std_err: u.std_err[i],
                 })
                 .collect(),
@@ -214,9 +269,17 @@ impl IdentSummary {
                 })
                 .collect(),
             reduced_chi2: u.s2,
+            resampling: fit.resampling.as_ref().map(|r| ResamplingSummary {
+                evaluations: r.evaluations,
+                failed: r.failed,
+                method: r.method,
+                unit_count: r.unit_count,
+                units: r.units.clone(),
+            }),
             rows_dropped: id.dropped,
             runs: id.runs.iter().map(|r| r.id.clone()).collect(),
             start_costs: fit.start_costs.clone(),
+            step_check: Some(fit.step_check.clone()),
             study: id.file.name.clone(),
             wall_time_s: fit.wall_s,
             warnings: fit.warnings.clone(),
@@ -281,13 +344,18 @@ mod tests {
             first_estimate: FirstEstimate::Unavailable {
                 unavailable: "no tail-frequency runs".into(),
             },
+            goodness: None,
             iterations: 7,
             kind: "identify".into(),
             parameters: vec![ParameterSummary {
                 ci95: [0.1, 0.3],
                 estimate: 0.2,
+                headline: "linearised".into(),
+                headline_ci95: [0.1, 0.3],
                 initial: 0.25,
                 key: "hull.surge_drag_coefficient".into(),
+                resampling_ci95: [f64::NAN, 0.35],
+                resampling_std_err: f64::NAN,
                 std_err: f64::NAN,
             }],
             profiles: vec![ProfileSummary {
@@ -297,9 +365,11 @@ mod tests {
                 key: "hull.surge_drag_coefficient".into(),
             }],
             reduced_chi2: 1.02,
+            resampling: None,
             rows_dropped: 0,
             runs: vec!["a".into()],
             start_costs: vec![14.0, f64::INFINITY],
+            step_check: None,
             study: "fit".into(),
             wall_time_s: 0.5,
             warnings: Vec::new(),

@@ -23,9 +23,16 @@ pub struct Profile {
     pub high: f64,
 }
 
-/// Student-t 97.5 % quantile (Hill 1970 approximation via the normal; exact enough for ν ≥ 3).
+/// Student-t 97.5 % quantile: tabulated for ν = 1–10 (the resampling intervals' few units),
+/// else Hill's (1970) expansion about the normal quantile (error < 10⁻³ for ν > 10).
 #[must_use]
 pub fn t975(nu: f64) -> f64 {
+    const TABLE: [f64; 10] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    ];
+    if nu.fract() == 0.0 && (1.0..=10.0).contains(&nu) {
+        return TABLE[nu as usize - 1];
+    }
     let z: f64 = 1.959_963_984_540_054;
     let g1 = (z.powi(3) + z) / 4.0;
     let g2 = (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / 96.0;

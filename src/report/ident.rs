@@ -46,6 +46,16 @@ pub fn write_identification(
     fit: &FitResult,
 ) -> Result<(), StudyError> {
     std::fs::create_dir_all(dir).map_err(|e| err(dir, e))?;
+    // The problem at the steps of the estimate (finer than the vehicle file's after a step
+    // refinement), so that the residuals and the fitted vehicle are those of the fit.
+    let refined;
+    let id = match fit.steps {
+        Some((f, v)) => {
+            refined = id.at_steps(f, v).map_err(|e| err(dir, e))?;
+            &refined
+        }
+        None => id,
+    };
     let th = &fit.best.theta;
     let u = &fit.uncertainty;
     let sim = id.simulate(th).map_err(|e| err(dir, e))?;
@@ -57,13 +67,14 @@ pub fn write_identification(
         crate::defaults::copy(&t, &dst).map_err(|e| err(&dst, e))?;
     }
     let mut head = format!(
-        "# Fitted by identification study `{}` (95 % intervals from the Jacobian).\n",
-        id.file.name
+        "# Fitted by identification study `{}`: {}.\n# Headline 95 % intervals:\n",
+        id.file.name, fit.goodness.verdict
     );
     for (i, q) in id.file.parameters.iter().enumerate() {
+        let h = &fit.headline[i];
         head.push_str(&format!(
-            "#   {} = {:.6} ± {:.2e} (initial {})\n",
-            q.key, th[i], u.ci95[i], id.initial[i]
+            "#   {} = {:.6} in [{:.6}, {:.6}] ({}; linearised ± {:.2e}; initial {})\n",
+            q.key, th[i], h.ci95[0], h.ci95[1], h.kind, u.ci95[i], id.initial[i]
         ));
     }
     for w in &fit.warnings {
@@ -72,12 +83,14 @@ pub fn write_identification(
     write_atomic(&dir.join("fit.toml"), (head + &fitted).as_bytes())?;
     // parameters.csv
     let mut s = String::from(
-        "key,estimate,std_err,ci95_low,ci95_high,initial,lower,upper,profile_low,profile_high\n",
+        "key,estimate,std_err,ci95_low,ci95_high,initial,lower,upper,profile_low,profile_high,resampling_low,resampling_high,headline_low,headline_high,headline\n",
     );
     for (i, q) in id.file.parameters.iter().enumerate() {
         let prof = fit.profiles.iter().find(|p| p.key == q.key);
+        let res = fit.resampling.as_ref().map_or([f64::NAN; 2], |r| r.ci95[i]);
+        let h = &fit.headline[i];
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             q.key,
             th[i],
             u.std_err[i],
@@ -87,7 +100,12 @@ pub fn write_identification(
             q.lower,
             q.upper,
             prof.map_or(f64::NAN, |p| p.low),
-            prof.map_or(f64::NAN, |p| p.high)
+            prof.map_or(f64::NAN, |p| p.high),
+            res[0],
+            res[1],
+            h.ci95[0],
+            h.ci95[1],
+            h.kind
         ));
     }
     write_atomic(&dir.join("parameters.csv"), s.as_bytes())?;
@@ -177,10 +195,12 @@ pub fn write_identification(
         b.notes.insert(
             q.key.clone(),
             format!(
-                "fitted by `{}`: {} ± {} (95 %)",
+                "fitted by `{}`: {} in [{}, {}] (95 %, {})",
                 id.file.name,
                 num(th[i], 5),
-                sig(u.ci95[i], 2)
+                num(fit.headline[i].ci95[0], 5),
+                num(fit.headline[i].ci95[1], 5),
+                fit.headline[i].kind
             ),
         );
     }
@@ -245,6 +265,12 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
             vec!["wall-clock time (s)".into(), num(sum.wall_time_s, 2)],
         ],
     });
+    if let Some(g) = &sum.goodness {
+        doc.push(Block::Para(format!(
+            "**Verdict: {}.**",
+            g.verdict
+        )));
+    }
     // Parameters with their intervals.
     let pc = dir.join("parameters.csv");
     let ptext = std::fs::read_to_string(&pc).map_err(|e| werr(&pc, e))?;
@@ -254,17 +280,29 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
         if c.len() < 10 {
             continue;
         }
-        let v = |i: usize| c[i].parse::<f64>().unwrap_or(f64::NAN);
+        let v = |i: usize| {
+            c.get(i)
+                .and_then(|x| x.parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        };
+        let pair = |a: usize, b: usize| {
+            if v(a).is_finite() || v(b).is_finite() {
+                format!("[{}, {}]", num(v(a), 5), num(v(b), 5))
+            } else {
+                "–".into()
+            }
+        };
         rows.push(vec![
             format!("`{}`", c[0]),
             num(v(5), 4),
             num(v(1), 5),
             sig(v(2), 2),
             format!("[{}, {}]", num(v(3), 5), num(v(4), 5)),
-            if v(8).is_finite() || v(9).is_finite() {
-                format!("[{}, {}]", num(v(8), 5), num(v(9), 5))
-            } else {
-                "–".into()
+            pair(8, 9),
+            pair(10, 11),
+            match c.get(14) {
+                Some(kind) => format!("{} ({kind})", pair(12, 13)),
+                None => "–".into(),
             },
             format!("[{}, {}]", num(v(6), 4), num(v(7), 4)),
         ]);
@@ -278,12 +316,93 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
             "standard error",
             "95 % interval (linearised)",
             "95 % interval (profile)",
+            "95 % interval (resampling)",
+            "headline 95 % interval",
             "bounds",
         ]
         .map(String::from)
         .to_vec(),
         rows,
     });
+    doc.push(Block::Para(
+        "The headline interval is the widest credible one: the wider of the linearised and profile intervals when the residuals are consistent with the stated noise, and also the resampling interval under misfit (only it includes model error); clipped to the bounds, which the fit never leaves.".into(),
+    ));
+    if let Some(r) = &sum.resampling {
+        doc.push(Block::Para(format!(
+            "Resampling interval: {} over {} ({} refits, {} failed, {} simulations); each refit starts from the estimate.",
+            match r.method {
+                crate::ident::resample::Method::Jackknife => "leave-one-out jackknife, θ̂ ± t₀.₉₇₅,g−1·SE_J,",
+                crate::ident::resample::Method::Bootstrap => "bootstrap percentile interval",
+                crate::ident::resample::Method::None => "none",
+            },
+            r.units,
+            r.unit_count,
+            r.failed,
+            r.evaluations
+        )));
+    }
+    if let Some(c) = &sum.step_check {
+        let text = match c.levels.last() {
+            Some(l) if c.error.is_empty() => format!(
+                "Step check: fitted at sim steps {} / {} ms{}; at half of them the estimates would move by {} standard errors (limit {}): {}.",
+                num(1e3 * l.dt_fast_s, 4),
+                num(1e3 * l.dt_vehicle_s, 4),
+                if c.refinements > 0 {
+                    format!(" after {} halving(s) by refine_steps", c.refinements)
+                } else {
+                    String::new()
+                },
+                l.shift_se
+                    .iter()
+                    .map(|x| format!("{x:+.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                c.limit_se,
+                if c.converged {
+                    "step-converged"
+                } else {
+                    "**not step-converged**"
+                }
+            ),
+            _ => format!("Step check not made: {}.", c.error),
+        };
+        doc.push(Block::Para(text));
+    }
+    if let Some(g) = &sum.goodness {
+        doc.push(Block::Table {
+            caption: "Goodness of fit per run channel (normalised residuals; ✗ = a test beyond 3 standard deviations of white noise)".into(),
+            head: [
+                "run",
+                "channel",
+                "samples",
+                "mean (σ)",
+                "mean score √n·mean",
+                "lag-1 ρ₁ (limit)",
+                "runs-test z",
+                "Ljung–Box Q (lags), z",
+                "white",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: g
+                .blocks
+                .iter()
+                .map(|b| {
+                    vec![
+                        format!("`{}`", b.run),
+                        format!("`{}`", b.channel),
+                        b.samples.to_string(),
+                        format!("{:+.3}", b.mean_sigma),
+                        format!("{:+.1}", b.mean_z),
+                        format!("{:+.3} (±{:.3})", b.lag1, b.lag1_limit),
+                        format!("{:+.2}", b.runs_z),
+                        format!("{:.1} ({}), {:+.1}", b.ljung_box_q, b.ljung_box_lags, b.ljung_box_z),
+                        if b.fails { "✗" } else { "✓" }.into(),
+                    ]
+                })
+                .collect(),
+        });
+    }
     if !sum.channels.is_empty() {
         doc.push(Block::Table {
             caption: "Residuals per channel".into(),
