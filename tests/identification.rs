@@ -301,3 +301,96 @@ fn fit_remus100_yaw_recovers_the_synthetic_truth_of_a_torpedo_auv() {
         .iter()
         .any(|w| w.as_str().unwrap().contains("correlated")));
 }
+
+/// The step check inside the fit: data of the true vehicle at fine steps (0.625 / 3.125 ms),
+/// fitted at the vehicle file's 5 / 25 ms, put β several standard errors off with residuals
+/// that look like noise. The fit says it is not step-converged; with `refine_steps = true` it
+/// halves the steps until the estimate moves by < 0.3 SE, and then covers the truth.
+#[test]
+fn a_fit_at_too_coarse_steps_says_so_and_refine_steps_refits_finer() {
+    use robosalmon::ident::steps::SHIFT_LIMIT_SE;
+    let tmp = tempfile::tempdir().unwrap();
+    let fine = VehicleConfig::load(
+        "tendon",
+        &[
+            format!("thrust.lighthill_beta={TRUE_BETA}"),
+            "sim.dt_fast_s=0.000625".into(),
+            "sim.dt_vehicle_s=0.003125".into(),
+        ],
+    )
+    .unwrap();
+    let plan: Vec<SynthRun> = [0.5, 0.75, 1.0]
+        .iter()
+        .map(|&f| SynthRun {
+            id: format!("surge_{f}"),
+            duration_s: 30.0,
+            rate_hz: 20.0,
+            inputs: vec![(InputKind::TailFreq, f)],
+            channels: vec![(Channel::U, 0.01)],
+        })
+        .collect();
+    let runs = synth(&fine, &plan, 11, 1.0).unwrap();
+    std::fs::write(tmp.path().join("runs.csv"), runs_csv(&runs)).unwrap();
+    let path = tmp.path().join("fit.toml");
+    let coarse = fit(&Identification::from_text(&path, &study_text(0.01)).unwrap()).unwrap();
+    let c = &coarse.step_check;
+    assert!(!c.converged && c.refinements == 0, "{c:?}");
+    let shift = c.levels[0].max_shift_se();
+    assert!(shift > 1.0, "{c:?}");
+    assert!(
+        coarse
+            .warnings
+            .iter()
+            .any(|w| w.starts_with("not step-converged")),
+        "{:?}",
+        coarse.warnings
+    );
+    // The residuals cannot tell: the misfit checks pass.
+    assert!(!coarse.goodness.misfit, "{}", coarse.goodness.verdict);
+    let text = study_text(0.01).replace(
+        "max_iterations = 30",
+        "max_iterations = 30\nrefine_steps = true",
+    );
+    let refined = fit(&Identification::from_text(&path, &text).unwrap()).unwrap();
+    let r = &refined.step_check;
+    assert!(r.converged && r.refinements >= 1, "{r:?}");
+    assert!(r.levels.last().unwrap().max_shift_se() <= SHIFT_LIMIT_SE);
+    let (df, _) = r.steps();
+    assert!(df < 0.005 && refined.steps == Some(r.steps()), "{r:?}");
+    let h = refined.headline[0].ci95;
+    assert!((h[0]..=h[1]).contains(&TRUE_BETA), "β in {h:?}");
+    // The first-order shift predicted the refit's move: same sign, within a factor of two.
+    let moved = (refined.best.theta[0] - coarse.best.theta[0]) / coarse.uncertainty.std_err[0];
+    let predicted = c.levels[0].shift_se[0];
+    assert!(
+        moved * predicted > 0.0 && (moved / predicted - 1.0).abs() < 1.0,
+        "{moved} vs {predicted}"
+    );
+}
+
+/// The resampling interval over time blocks of a single run, by bootstrap: seeded, and the
+/// same on one thread as on two.
+#[test]
+fn a_block_bootstrap_is_seeded_and_independent_of_the_thread_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = synth(&truth(), &cheap_plan()[1..], 4, 1.0).unwrap();
+    std::fs::write(tmp.path().join("runs.csv"), runs_csv(&runs)).unwrap();
+    let text = study_text(0.01)
+        + "[resampling]\nmethod = \"bootstrap\"\nunits = \"time_blocks\"\nblocks_per_run = 4\nreplicates = 24\n";
+    let id = Identification::from_text(&tmp.path().join("fit.toml"), &text).unwrap();
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| fit(&id).unwrap())
+    };
+    let (a, b) = (on(1), on(2));
+    let (ra, rb) = (a.resampling.unwrap(), b.resampling.unwrap());
+    assert_eq!(ra.units, "4 time blocks of each of 1 run");
+    assert_eq!(ra.estimates.len(), 24);
+    assert_eq!(ra.estimates, rb.estimates);
+    assert_eq!(ra.ci95, rb.ci95);
+    let [lo, hi] = ra.ci95[0];
+    assert!(lo < a.best.theta[0] && a.best.theta[0] < hi, "{lo} {hi}");
+}

@@ -8,8 +8,8 @@ use super::goodness::Goodness;
 use super::linear;
 use super::lm::{cost, levenberg_marquardt, LmResult};
 use super::resample::{resample, Method, Resampling};
-use super::steps::{check_and_refine, StepCheck, SHIFT_LIMIT_SE};
 use super::spec::Identification;
+use super::steps::{check_and_refine, StepCheck, SHIFT_LIMIT_SE};
 use super::uncertainty::{identifiability_warnings, profile, uncertainty, Profile, Uncertainty};
 
 /// The cost of a start, as an evaluator problem on the unit box of the parameters: the
@@ -129,7 +129,10 @@ pub fn headline(
     (lower, upper): (f64, f64),
 ) -> Headline {
     let th = best.theta[k];
-    let mut out = ([th - linear_half, th + linear_half], "linearised".to_string());
+    let mut out = (
+        [th - linear_half, th + linear_half],
+        "linearised".to_string(),
+    );
     let wider = |a: [f64; 2], b: &[f64; 2]| {
         a.iter().all(|x| x.is_finite()) && (a[1] - a[0] > b[1] - b[0] || b[1].is_nan())
     };
@@ -273,7 +276,10 @@ pub fn fit_with(
         ));
     } else if !step_check.converged {
         let (df, dv) = step_check.steps();
-        let level = step_check.levels.last().map_or(f64::NAN, |l| l.max_shift_se());
+        let level = step_check
+            .levels
+            .last()
+            .map_or(f64::NAN, |l| l.max_shift_se());
         warnings.push(format!(
             "not step-converged: at half the simulation steps ({} / {} ms) the estimate would move by up to {level:.2} standard errors (limit {SHIFT_LIMIT_SE}); refit with refine_steps = true or smaller sim.dt_fast_s and sim.dt_vehicle_s",
             0.5e3 * df,
@@ -357,4 +363,45 @@ pub fn fit_with(
         evaluations,
         wall_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(theta: f64) -> LmResult {
+        LmResult {
+            theta: vec![theta],
+            cost: 0.0,
+            iterations: 0,
+            evaluations: 0,
+            residuals: Vec::new(),
+            jacobian: nalgebra::DMatrix::zeros(0, 1),
+        }
+    }
+
+    #[test]
+    fn the_headline_is_the_widest_credible_interval() {
+        let best = at(1.0);
+        let bounds = (0.0, 10.0);
+        let jack = Some(("jackknife over 5 runs", [0.5, 1.6]));
+        // Without misfit the resampling interval does not compete; a wider profile does.
+        let h = headline(0, &best, 0.1, None, jack, false, bounds);
+        assert_eq!((h.kind.as_str(), h.ci95), ("linearised", [0.9, 1.1]));
+        let h = headline(0, &best, 0.1, Some([0.85, 1.2]), jack, false, bounds);
+        assert_eq!((h.kind.as_str(), h.ci95), ("profile", [0.85, 1.2]));
+        // A profile end the grid did not reach is no interval.
+        let h = headline(0, &best, 0.1, Some([f64::NAN, 1.2]), None, false, bounds);
+        assert_eq!(h.kind, "linearised");
+        // Under misfit the wider resampling interval is the headline, clipped to the bounds.
+        let h = headline(0, &best, 0.1, Some([0.85, 1.2]), jack, true, (0.7, 10.0));
+        assert_eq!(
+            (h.kind.as_str(), h.ci95),
+            ("jackknife over 5 runs", [0.7, 1.6])
+        );
+        // … but not a narrower one.
+        let narrow = Some(("jackknife over 5 runs", [0.95, 1.05]));
+        let h = headline(0, &best, 0.1, None, narrow, true, bounds);
+        assert_eq!(h.kind, "linearised");
+    }
 }

@@ -1,4 +1,4 @@
-//! Goodness of fit against the stated noise (docs/model.md §10.1): whether the residuals look like
+//! Goodness of fit against the stated noise (docs/model.md §10.5): whether the residuals look like
 //! the measurement noise the study file states, or like a model that cannot explain the data.
 //!
 //! The checks, each with its threshold stated (all at about three standard deviations of the
@@ -338,14 +338,17 @@ mod tests {
             .collect();
         let mean = qs.iter().sum::<f64>() / 400.0;
         let var = qs.iter().map(|q| (q - mean).powi(2)).sum::<f64>() / 399.0;
-        assert!((mean - 10.0).abs() < 4.0 * (20.0f64 / 400.0).sqrt(), "{mean}");
+        assert!(
+            (mean - 10.0).abs() < 4.0 * (20.0f64 / 400.0).sqrt(),
+            "{mean}"
+        );
         assert!((var - 20.0).abs() < 8.0, "{var}");
         let flagged = qs.iter().filter(|&&q| chi2_score(q, 10) > Z_LIMIT).count();
         assert!(flagged <= 3, "{flagged}");
         // The score of χ²ₖ's median is ≈ 0 and of its 99.87 % quantile ≈ 3 (k = 10: 9.342 and
-        // 29.59, from the χ² tables).
+        // 28.785, SciPy 1.x `chi2.ppf`).
         assert!(chi2_score(9.342, 10).abs() < 0.01);
-        approx::assert_abs_diff_eq!(chi2_score(29.59, 10), 3.0, epsilon = 0.03);
+        approx::assert_abs_diff_eq!(chi2_score(28.785, 10), 3.0, epsilon = 0.03);
     }
 
     #[test]

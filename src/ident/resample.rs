@@ -229,10 +229,7 @@ pub fn resample(
     let refits: Vec<Result<LmResult, String>> = weights
         .par_iter()
         .map(|w| {
-            let scale: Vec<f64> = map
-                .iter()
-                .map(|u| u.map_or(1.0, |u| w[u].sqrt()))
-                .collect();
+            let scale: Vec<f64> = map.iter().map(|u| u.map_or(1.0, |u| w[u].sqrt())).collect();
             let f = |th: &[f64]| -> Result<Vec<f64>, String> {
                 let mut r = id.residuals(th)?;
                 for (x, s) in r.iter_mut().zip(&scale) {
@@ -250,35 +247,15 @@ pub fn resample(
     let failed = refits.iter().filter(|r| r.is_err()).count();
     let estimates: Vec<Vec<f64>> = refits.into_iter().flatten().map(|r| r.theta).collect();
     let p = best.theta.len();
-    let n = estimates.len();
-    let (std_err, ci95) = if n < 2 {
-        (vec![f64::NAN; p], vec![[f64::NAN; 2]; p])
-    } else {
-        (0..p)
-            .map(|j| {
-                let x: Vec<f64> = estimates.iter().map(|e| e[j]).collect();
-                let mean = x.iter().sum::<f64>() / n as f64;
-                let ss: f64 = x.iter().map(|v| (v - mean).powi(2)).sum();
-                match spec.method {
-                    Method::Jackknife => {
-                        let se = ((n as f64 - 1.0) / n as f64 * ss).sqrt();
-                        let h = t975((n - 1) as f64) * se;
-                        (se, [best.theta[j] - h, best.theta[j] + h])
-                    }
-                    _ => {
-                        let sorted = crate::stats::sorted_finite(&x);
-                        (
-                            (ss / (n as f64 - 1.0)).sqrt(),
-                            [
-                                crate::stats::quantile_sorted(&sorted, 0.025),
-                                crate::stats::quantile_sorted(&sorted, 0.975),
-                            ],
-                        )
-                    }
-                }
-            })
-            .unzip()
-    };
+    let (std_err, ci95) = (0..p)
+        .map(|j| {
+            let x: Vec<f64> = estimates.iter().map(|e| e[j]).collect();
+            match spec.method {
+                Method::Jackknife => jackknife_interval(&x, best.theta[j]),
+                _ => bootstrap_interval(&x),
+            }
+        })
+        .unzip();
     Ok(Some(Resampling {
         method: spec.method,
         units,
@@ -289,4 +266,80 @@ pub fn resample(
         ci95,
         evaluations,
     }))
+}
+
+fn mean_and_ss(x: &[f64]) -> (f64, f64) {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    (mean, x.iter().map(|v| (v - mean).powi(2)).sum())
+}
+
+/// The jackknife standard error SE_J = √((g − 1)/g Σ (θ₍ₖ₎ − θ̄)²) of the g leave-one-out
+/// estimates `x` and the 95 % interval `centre` ± t₀.₉₇₅,g−1 SE_J (NaN below two estimates).
+#[must_use]
+pub fn jackknife_interval(x: &[f64], centre: f64) -> (f64, [f64; 2]) {
+    let g = x.len();
+    if g < 2 {
+        return (f64::NAN, [f64::NAN; 2]);
+    }
+    let (_, ss) = mean_and_ss(x);
+    let se = ((g as f64 - 1.0) / g as f64 * ss).sqrt();
+    let h = t975((g - 1) as f64) * se;
+    (se, [centre - h, centre + h])
+}
+
+/// The bootstrap standard deviation of the replicate estimates `x` and their 2.5–97.5 %
+/// percentile interval (type-7 quantiles; NaN below two estimates).
+#[must_use]
+pub fn bootstrap_interval(x: &[f64]) -> (f64, [f64; 2]) {
+    if x.len() < 2 {
+        return (f64::NAN, [f64::NAN; 2]);
+    }
+    let (_, ss) = mean_and_ss(x);
+    let sorted = crate::stats::sorted_finite(x);
+    (
+        (ss / (x.len() as f64 - 1.0)).sqrt(),
+        [
+            crate::stats::quantile_sorted(&sorted, 0.025),
+            crate::stats::quantile_sorted(&sorted, 0.975),
+        ],
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_jackknife_of_a_mean_is_its_standard_error() {
+        // For the sample mean, the leave-one-out means give SE_J = s/√n exactly
+        // (Efron & Stein 1981).
+        let y = [1.0, 4.0, 2.5, 7.0, 3.0, 5.5];
+        let n = y.len() as f64;
+        let total: f64 = y.iter().sum();
+        let loo: Vec<f64> = y.iter().map(|v| (total - v) / (n - 1.0)).collect();
+        let (mean, ss) = mean_and_ss(&y);
+        let s = (ss / (n - 1.0)).sqrt();
+        let (se, ci) = jackknife_interval(&loo, mean);
+        approx::assert_relative_eq!(se, s / n.sqrt(), max_relative = 1e-12);
+        approx::assert_relative_eq!(ci[1] - mean, 2.571 * se, max_relative = 1e-12);
+        assert!(jackknife_interval(&[1.0], 1.0).0.is_nan());
+    }
+
+    #[test]
+    fn the_bootstrap_interval_is_the_percentile_range() {
+        let x: Vec<f64> = (0..=200).map(f64::from).collect();
+        let (sd, ci) = bootstrap_interval(&x);
+        approx::assert_relative_eq!(ci[0], 5.0, epsilon = 1e-12);
+        approx::assert_relative_eq!(ci[1], 195.0, epsilon = 1e-12);
+        approx::assert_relative_eq!(sd, (201.0f64 * 202.0 / 12.0).sqrt(), max_relative = 1e-12);
+    }
+
+    #[test]
+    fn a_resampling_table_is_checked() {
+        let spec: ResamplingSpec =
+            toml::from_str("method = \"bootstrap\"\nreplicates = 5").unwrap();
+        assert_eq!(spec.check().unwrap_err().0, "replicates");
+        assert!(toml::from_str::<ResamplingSpec>("method = \"jacknife\"").is_err());
+        assert_eq!(ResamplingSpec::default().check(), Ok(()));
+    }
 }

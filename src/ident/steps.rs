@@ -149,9 +149,7 @@ pub fn check_and_refine(
                 };
                 check.converged = level.max_shift_se() <= SHIFT_LIMIT_SE;
                 check.levels.push(level);
-                if check.converged
-                    || !id.file.refine_steps
-                    || check.refinements == MAX_REFINEMENTS
+                if check.converged || !id.file.refine_steps || check.refinements == MAX_REFINEMENTS
                 {
                     break;
                 }

@@ -266,10 +266,7 @@ pub fn build(dir: &Path) -> Result<Doc, ReportError> {
         ],
     });
     if let Some(g) = &sum.goodness {
-        doc.push(Block::Para(format!(
-            "**Verdict: {}.**",
-            g.verdict
-        )));
+        doc.push(Block::Para(format!("**Verdict: {}.**", g.verdict)));
     }
     // Parameters with their intervals.
     let pc = dir.join("parameters.csv");

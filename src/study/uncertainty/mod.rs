@@ -8,7 +8,8 @@
 //!   (or a `range` inside it), or `normal` with a stated `sd` about the file's value (or
 //!   `mean`), truncated to the stated range. Each `[[uncertainty.fitted]]` entry takes the
 //!   multivariate normal of a finished identification: its estimates and the covariance of
-//!   its `summary.json`, each value clamped to its key's stated range.
+//!   its `summary.json`, each value clamped to its key's stated range; a parameter whose
+//!   headline interval is wider than its linearised one (a misfit) is widened by that ratio.
 //! - **Shared by construction.** A hull key (`hull.*`) of vehicles that include the same hull
 //!   file, and an environment key (`environment.*`), are one parameter: a sample gives every
 //!   such vehicle the same value. Every other key is a parameter of each vehicle that has it
@@ -529,6 +530,32 @@ impl Uncertainty {
                 })
                 .collect()
         };
+        // Where the headline interval is wider than the linearised one (a misfit: it includes
+        // model error, docs/model.md §10.7), the parameter's spread is widened by the same
+        // factor, its correlations kept, so the model error is carried into the sample.
+        let widen: Vec<f64> = summary
+            .parameters
+            .iter()
+            .map(|p| {
+                let lin = p.ci95[1] - p.ci95[0];
+                let head = p.headline_ci95[1] - p.headline_ci95[0];
+                if head.is_finite() && lin > 0.0 && head > lin {
+                    head / lin
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let cov: Vec<Vec<f64>> = cov
+            .iter()
+            .enumerate()
+            .map(|(i, row)| {
+                row.iter()
+                    .enumerate()
+                    .map(|(j, c)| c * widen[i] * widen.get(j).copied().unwrap_or(1.0))
+                    .collect()
+            })
+            .collect();
         let cholesky = cholesky(&cov).ok_or_else(|| {
             format!(
                 "`{at}.folder`: {}: the fit's covariance is not positive definite (a parameter with a NaN or zero standard error): it cannot be sampled",

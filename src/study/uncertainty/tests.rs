@@ -175,6 +175,7 @@ fn write_fit(dir: &Path, keys: &[&str], est: &[f64], se: &[f64], rho: f64) {
         first_estimate: FirstEstimate::Unavailable {
             unavailable: "test".into(),
         },
+        goodness: None,
         iterations: 1,
         kind: "identify".into(),
         parameters: keys
@@ -183,16 +184,22 @@ fn write_fit(dir: &Path, keys: &[&str], est: &[f64], se: &[f64], rho: f64) {
             .map(|(k, (&e, &s))| ParameterSummary {
                 ci95: [e - 2.0 * s, e + 2.0 * s],
                 estimate: e,
+                headline: "linearised".into(),
+                headline_ci95: [e - 2.0 * s, e + 2.0 * s],
                 initial: e,
                 key: (*k).to_string(),
+                resampling_ci95: [f64::NAN; 2],
+                resampling_std_err: f64::NAN,
                 std_err: s,
             })
             .collect(),
         profiles: vec![],
         reduced_chi2: 1.0,
+        resampling: None,
         rows_dropped: 0,
         runs: vec![],
         start_costs: vec![],
+        step_check: None,
         study: "t".into(),
         wall_time_s: 0.0,
         warnings: vec![],
