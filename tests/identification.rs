@@ -133,6 +133,17 @@ fn fit_surge_writes_every_output_and_recovers_the_synthetic_truth() {
         );
         assert!((e - t).abs() < 3.0 * se, "{}: {e} ± {se} vs {t}", p["key"]);
     }
+    // The right model at converged steps: no misfit, step-converged, linearised headline.
+    let g = &s["goodness"];
+    assert_eq!(g["misfit"], false, "{}", g["verdict"]);
+    assert!(g["verdict"].as_str().unwrap().starts_with("no misfit"));
+    assert_eq!(g["blocks"].as_array().unwrap().len(), 5);
+    assert_eq!(s["step_check"]["converged"], true, "{}", s["step_check"]);
+    assert_eq!(s["resampling"]["units"], "5 runs");
+    for p in s["parameters"].as_array().unwrap() {
+        assert_eq!(p["headline"], "linearised", "{p}");
+        assert!(p["resampling_ci95"][0].as_f64().unwrap() < p["estimate"].as_f64().unwrap());
+    }
     // The hull and fin drag are confounded in forward runs: the fit must say so.
     assert!(s["warnings"]
         .as_array()

@@ -183,3 +183,42 @@ fn coverage_under_model_error_over_40_seeds() {
     check_model_error(40);
     check_own_model(40);
 }
+
+/// The shipped study itself, `studies/fit_surge.toml` unchanged but for its data path, on the
+/// softer-servo data made like the shipped runs (five 40 s runs at 20 Hz, 0.625 / 3.125 ms
+/// steps, seed 2026): it reports misfit, and its headline β interval, the jackknife's, is several
+/// times wider than the linearised one (which misses the truth by 10⁻⁴ here) and covers it.
+#[test]
+#[ignore = "heavy: the shipped study at its 1.25 / 6.25 ms steps (about 1 minute)"]
+fn fit_surge_on_data_from_a_softer_servo_reports_misfit_and_covers_beta() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut sets: Vec<String> = KEYS
+        .iter()
+        .zip(TRUTH)
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    sets.extend(SOFT_SERVO.iter().map(|s| (*s).to_string()));
+    sets.extend([
+        "sim.dt_fast_s=0.000625".into(),
+        "sim.dt_vehicle_s=0.003125".into(),
+    ]);
+    let truth = VehicleConfig::load("tendon", &sets).unwrap();
+    let plan: Vec<SynthRun> = robosalmon::ident::model::default_plan()
+        .into_iter()
+        .filter(|r| r.id.starts_with("surge"))
+        .collect();
+    let runs = synth(&truth, &plan, 2026, 1.0).unwrap();
+    std::fs::write(tmp.path().join("runs.csv"), runs_csv(&runs)).unwrap();
+    let study = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/fit_surge.toml"),
+    )
+    .unwrap()
+    .replace("tank_tests/surge_runs.csv", "runs.csv");
+    let id = Identification::from_text(&tmp.path().join("fit_surge.toml"), &study).unwrap();
+    let f = fit(&id).unwrap();
+    assert!(f.goodness.misfit, "{}", f.goodness.verdict);
+    let h = f.headline[2].ci95;
+    assert!((h[0]..=h[1]).contains(&TRUTH[2]), "β headline {h:?}");
+    assert!(h[1] - h[0] > 3.0 * 2.0 * f.uncertainty.ci95[2], "{h:?}");
+    assert!(f.headline[2].kind.starts_with("jackknife"));
+}
