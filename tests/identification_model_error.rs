@@ -189,7 +189,7 @@ fn coverage_under_model_error_over_40_seeds() {
 /// steps, seed 2026): it reports misfit, and its headline β interval, the jackknife's, is several
 /// times wider than the linearised one (which misses the truth by 10⁻⁴ here) and covers it.
 #[test]
-#[ignore = "heavy: the shipped study at its 1.25 / 6.25 ms steps (about 1 minute)"]
+#[ignore = "heavy: the shipped study at its 1.25 / 6.25 ms steps (2–3 minutes)"]
 fn fit_surge_on_data_from_a_softer_servo_reports_misfit_and_covers_beta() {
     let tmp = tempfile::tempdir().unwrap();
     let mut sets: Vec<String> = KEYS

@@ -5,9 +5,10 @@
 //! standard error is 0.5 %: the estimate can sit several standard errors from where the
 //! continuous-time model would put it, with residuals that no statistic can tell from noise.
 //! So at the estimate θ̂ the fit re-evaluates the model at both steps halved and takes one
-//! (Levenberg–Marquardt-damped, λ = 10⁻³) Gauss–Newton step on the fine-step residuals:
-//! Δθ ≈ −(J_hᵀJ_h)⁻¹ J_hᵀ r_h(θ̂). Its size in linearised standard errors, |Δθᵢ| / SEᵢ, is how
-//! far the estimate would move at the finer steps. Above [`SHIFT_LIMIT_SE`] the fit warns; with
+//! Gauss–Newton step on the fine-step residuals, Δθ = −(J_hᵀJ_h)⁺ J_hᵀ r_h(θ̂) with the
+//! forward-difference Jacobian J_h at the fine steps, clipped to the bounds. Its size in
+//! linearised standard errors, |Δθᵢ| / SEᵢ, is how far the estimate would move at the finer
+//! steps. Above [`SHIFT_LIMIT_SE`] the fit warns; with
 //! `refine_steps = true` it refits at the halved steps and checks again, up to
 //! [`MAX_REFINEMENTS`] times.
 //!
@@ -93,15 +94,30 @@ pub fn shift_at_half_steps(
     let lo: Vec<f64> = id.file.parameters.iter().map(|q| q.lower).collect();
     let hi: Vec<f64> = id.file.parameters.iter().map(|q| q.upper).collect();
     let f = |th: &[f64]| fine.residuals(th);
-    let step = levenberg_marquardt(&f, &best.theta, &lo, &hi, &vec![false; lo.len()], 1)?;
-    let shift = step
-        .theta
+    // No iteration: the fine-step residuals and Jacobian at θ̂ (physical units).
+    let at = levenberg_marquardt(&f, &best.theta, &lo, &hi, &vec![false; lo.len()], 0)?;
+    let delta = gauss_newton_step(&at.jacobian, &at.residuals);
+    let shift = delta
         .iter()
         .zip(&best.theta)
+        .zip(lo.iter().zip(&hi))
         .zip(se)
-        .map(|((a, b), s)| (a - b) / s)
+        .map(|(((d, th), (l, h)), s)| ((th + d).clamp(*l, *h) - th) / s)
         .collect();
-    Ok((shift, step.evaluations))
+    Ok((shift, at.evaluations))
+}
+
+/// The Gauss–Newton step −(JᵀJ)⁺ Jᵀ r of residuals `r` with Jacobian `j` (pseudo-inverse, so a
+/// parameter the residuals do not depend on does not move).
+#[must_use]
+pub fn gauss_newton_step(j: &nalgebra::DMatrix<f64>, r: &[f64]) -> Vec<f64> {
+    let jtj = j.transpose() * j;
+    let g = j.transpose() * nalgebra::DVector::from_column_slice(r);
+    let largest = jtj.diagonal().iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    jtj.pseudo_inverse(1e-14 * largest.max(1e-300)).map_or_else(
+        |_| vec![f64::NAN; r.len().min(j.ncols())],
+        |inv| (-(inv * g)).iter().copied().collect(),
+    )
 }
 
 /// Checks `best` of `id` at half the steps and, when `id.file.refine_steps` asks, refits at
@@ -177,4 +193,30 @@ pub fn check_and_refine(
         check.refinements += 1;
     }
     Ok((work, best, check, evaluations))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gauss_newton_step_solves_a_linear_problem_in_one() {
+        // r(θ) = Aθ − b at θ = 0: the step is the least-squares solution.
+        let a = nalgebra::DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 2.0, 1.0, 1.0]);
+        let b = [1.0, 2.0, 2.5];
+        let r: Vec<f64> = b.iter().map(|x| -x).collect();
+        let step = gauss_newton_step(&a, &r);
+        let lsq = a
+            .clone()
+            .svd(true, true)
+            .solve(&nalgebra::DVector::from_column_slice(&b), 1e-14)
+            .unwrap();
+        approx::assert_relative_eq!(step[0], lsq[0], epsilon = 1e-12);
+        approx::assert_relative_eq!(step[1], lsq[1], epsilon = 1e-12);
+        // A parameter nothing depends on does not move.
+        let a = nalgebra::DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 2.0, 0.0]);
+        let step = gauss_newton_step(&a, &[-1.0, -2.0]);
+        approx::assert_relative_eq!(step[0], 1.0, epsilon = 1e-12);
+        assert_eq!(step[1], 0.0);
+    }
 }
