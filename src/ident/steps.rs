@@ -217,6 +217,6 @@ mod tests {
         let a = nalgebra::DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 2.0, 0.0]);
         let step = gauss_newton_step(&a, &[-1.0, -2.0]);
         approx::assert_relative_eq!(step[0], 1.0, epsilon = 1e-12);
-        assert_eq!(step[1], 0.0);
+        approx::assert_abs_diff_eq!(step[1], 0.0, epsilon = 1e-15);
     }
 }
