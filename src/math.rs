@@ -35,12 +35,160 @@ pub fn skew(a: &Vector3) -> Matrix3 {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
 
+/// sin x and cos x together, inline: Cody–Waite reduction by π/2 in two parts and the
+/// minimax kernels of fdlibm (Sun Microsystems 1993; as in musl's `__sin`, `__cos`,
+/// `__rem_pio2`), within 1 ulp of the correctly rounded values (tested against `std`). The
+/// hot loops call it instead of the C library's `sincos`, whose call and general range
+/// reduction cost more than the kernels themselves; beyond |x| = 2²⁰ π/2 it defers to `std`.
+#[inline(always)]
+#[must_use]
+#[allow(clippy::excessive_precision)] // fdlibm's constants as published
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    const PIO4: f64 = std::f64::consts::FRAC_PI_4;
+    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+    // π/2 as 33 bits + the rest (fdlibm pio2_1, pio2_1t).
+    const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
+    const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
+    const TOINT: f64 = 1.5 / f64::EPSILON;
+    let a = x.abs();
+    if a <= PIO4 {
+        return (kernel_sin(x, 0.0), kernel_cos(x, 0.0));
+    }
+    if a.is_nan() || a >= 1_647_099.0 {
+        // |x| ≥ 2²⁰ π/2, or not finite.
+        return x.sin_cos();
+    }
+    // n = round(x · 2/π) without a libm call; r = x − n π/2 as y0 + y1.
+    let fnum = (x * INV_PIO2 + TOINT) - TOINT;
+    let n = fnum as i64;
+    let r = x - fnum * PIO2_1;
+    let w = fnum * PIO2_1T;
+    let y0 = r - w;
+    let y1 = (r - y0) - w;
+    let (s, c) = (kernel_sin(y0, y1), kernel_cos(y0, y1));
+    match n & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// fdlibm's sine kernel on |x| ≤ π/4, with the tail y of a reduced argument x + y.
+#[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's constants as published
+fn kernel_sin(x: f64, y: f64) -> f64 {
+    const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * x;
+    x - ((z * (0.5 * y - v * r) - y) - v * S1)
+}
+
+/// fdlibm's cosine kernel on |x| ≤ π/4, with the tail y of a reduced argument x + y.
+#[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's constants as published
+fn kernel_cos(x: f64, y: f64) -> f64 {
+    const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    let z = x * x;
+    let w = z * z;
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    w + (((1.0 - w) - hz) + (z * r - x * y))
+}
+
+/// asin x, inline for |x| < ½ by fdlibm's rational approximation (as musl's `asin`), within
+/// 1 ulp (tested against `std`); `std` elsewhere.
+#[inline]
+#[must_use]
+#[allow(clippy::excessive_precision)] // fdlibm's constants as published
+pub fn asin(x: f64) -> f64 {
+    const P0: f64 = 1.666_666_666_666_666_574_15e-01;
+    const P1: f64 = -3.255_658_186_224_009_154_05e-01;
+    const P2: f64 = 2.012_125_321_348_629_258_81e-01;
+    const P3: f64 = -4.005_553_450_067_941_140_27e-02;
+    const P4: f64 = 7.915_349_942_898_145_321_76e-04;
+    const P5: f64 = 3.479_331_075_960_211_675_70e-05;
+    const Q1: f64 = -2.403_394_911_734_414_218_78e+00;
+    const Q2: f64 = 2.020_945_760_233_505_694_71e+00;
+    const Q3: f64 = -6.882_839_716_054_532_930_30e-01;
+    const Q4: f64 = 7.703_815_055_590_193_527_91e-02;
+    if x.is_nan() || x.abs() >= 0.5 {
+        return x.asin();
+    }
+    let z = x * x;
+    let p = z * (P0 + z * (P1 + z * (P2 + z * (P3 + z * (P4 + z * P5)))));
+    let q = 1.0 + z * (Q1 + z * (Q2 + z * (Q3 + z * Q4)));
+    x + x * (p / q)
+}
+
+/// Sines and cosines of the ZYX Euler angles (φ, θ, ψ): computed once per evaluation of the
+/// vehicle's rate and shared by J₁, J₂ and g(η).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EulerTrig {
+    /// sin φ.
+    pub sin_phi: f64,
+    /// cos φ.
+    pub cos_phi: f64,
+    /// sin θ.
+    pub sin_theta: f64,
+    /// cos θ.
+    pub cos_theta: f64,
+    /// sin ψ.
+    pub sin_psi: f64,
+    /// cos ψ.
+    pub cos_psi: f64,
+}
+
+impl EulerTrig {
+    /// Three [`sin_cos`].
+    #[inline]
+    #[must_use]
+    pub fn new(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> Self {
+        let (sin_phi, cos_phi) = sin_cos(phi_rad);
+        let (sin_theta, cos_theta) = sin_cos(theta_rad);
+        let (sin_psi, cos_psi) = sin_cos(psi_rad);
+        Self {
+            sin_phi,
+            cos_phi,
+            sin_theta,
+            cos_theta,
+            sin_psi,
+            cos_psi,
+        }
+    }
+}
+
 /// Rotation matrix R_zyx(φ, θ, ψ) = J₁(η₂), body → NED (Fossen eq. 2.18; MSS `Rzyx.m`).
 #[must_use]
 pub fn rzyx(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> Matrix3 {
-    let (sphi, cphi) = phi_rad.sin_cos();
-    let (sth, cth) = theta_rad.sin_cos();
-    let (spsi, cpsi) = psi_rad.sin_cos();
+    rzyx_trig(&EulerTrig::new(phi_rad, theta_rad, psi_rad))
+}
+
+/// [`rzyx`] from the angles' sines and cosines.
+#[inline]
+#[must_use]
+pub fn rzyx_trig(t: &EulerTrig) -> Matrix3 {
+    let (sphi, cphi, sth, cth, spsi, cpsi) = (
+        t.sin_phi,
+        t.cos_phi,
+        t.sin_theta,
+        t.cos_theta,
+        t.sin_psi,
+        t.cos_psi,
+    );
     Matrix3::new(
         cpsi * cth,
         -spsi * cphi + cpsi * sth * sphi,
@@ -58,9 +206,15 @@ pub fn rzyx(phi_rad: f64, theta_rad: f64, psi_rad: f64) -> Matrix3 {
 /// Singular at θ = ±90°, which planar manoeuvres never approach.
 #[must_use]
 pub fn tzyx(phi_rad: f64, theta_rad: f64) -> Matrix3 {
-    let (sphi, cphi) = phi_rad.sin_cos();
-    let cth = theta_rad.cos();
-    let tth = theta_rad.tan();
+    tzyx_trig(&EulerTrig::new(phi_rad, theta_rad, 0.0))
+}
+
+/// [`tzyx`] from the angles' sines and cosines (tan θ = sin θ / cos θ).
+#[inline]
+#[must_use]
+pub fn tzyx_trig(t: &EulerTrig) -> Matrix3 {
+    let (sphi, cphi, cth) = (t.sin_phi, t.cos_phi, t.cos_theta);
+    let tth = t.sin_theta / cth;
     Matrix3::new(
         1.0,
         sphi * tth,
@@ -118,6 +272,54 @@ mod tests {
         let ratio = err(0.1) / err(0.05);
         assert!((12.0..20.0).contains(&ratio), "ratio {ratio}");
         assert_relative_eq!(err(0.01), 0.0, epsilon = 1e-9);
+    }
+
+    /// Distance in units in the last place (of the larger magnitude; 0 for equal values).
+    fn ulps(a: f64, b: f64) -> f64 {
+        if a.to_bits() == b.to_bits() {
+            return 0.0;
+        }
+        let scale = a.abs().max(b.abs());
+        (a - b).abs() / (scale * f64::EPSILON).max(f64::MIN_POSITIVE)
+    }
+
+    #[test]
+    fn inline_sin_cos_and_asin_agree_with_std_to_an_ulp_or_two() {
+        // Deterministic sweep over the reduced range, every quadrant, large headings and the
+        // hand-over to std; within 2 ulp of std (each within 1 ulp of the true value), or
+        // within 2e-16 absolute where the value itself is near zero.
+        let mut x = -1000.0f64;
+        while x < 1000.0 {
+            for v in [x, x * 1e-3, x * 1e-6, x * 2000.0] {
+                let (s, c) = sin_cos(v);
+                let (s0, c0) = v.sin_cos();
+                assert!(
+                    ulps(s, s0) <= 2.0 || (s - s0).abs() < 2e-16,
+                    "sin({v}) {s} {s0}"
+                );
+                assert!(
+                    ulps(c, c0) <= 2.0 || (c - c0).abs() < 2e-16,
+                    "cos({v}) {c} {c0}"
+                );
+            }
+            x += 0.012_345_678_9;
+        }
+        for k in -40..=40 {
+            let v = f64::from(k) * std::f64::consts::FRAC_PI_2;
+            let (s, c) = sin_cos(v);
+            let (s0, c0) = v.sin_cos();
+            assert!(
+                (s - s0).abs() < 2e-16 * v.abs().max(1.0)
+                    && (c - c0).abs() < 2e-16 * v.abs().max(1.0)
+            );
+        }
+        let mut x = -1.0f64;
+        while x <= 1.0 {
+            assert!(ulps(asin(x), x.asin()) <= 2.0, "asin({x})");
+            x += 0.000_123_4;
+        }
+        assert_eq!(asin(1e-300).to_bits(), 1e-300f64.to_bits());
+        assert!(sin_cos(f64::NAN).0.is_nan() && asin(f64::NAN).is_nan());
     }
 
     #[test]

@@ -132,6 +132,7 @@ impl ServoParams {
                 d: 1.0 / (self.gear_ratio * self.gear_efficiency * j),
                 d_back: self.gear_efficiency / (self.gear_ratio * j),
                 inv_n: 1.0 / self.gear_ratio,
+                inv_r: 1.0 / m.resistance_ohm,
             },
         }
     }
@@ -152,7 +153,7 @@ pub struct Servo {
 
 /// Constants of the quasi-static servo equation ω̇_m = a V − c ω_m − d T_l,out:
 /// a = K_t/(R J), c = (K_t K_e/R + b)/J, d = 1/(N η_g J) when the motor drives the load and
-/// d_back = η_g/(N J) when the load drives the motor; and 1/N.
+/// d_back = η_g/(N J) when the load drives the motor; 1/N and 1/R.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Folded {
     a: f64,
@@ -160,6 +161,7 @@ struct Folded {
     d: f64,
     d_back: f64,
     inv_n: f64,
+    inv_r: f64,
 }
 
 /// Load torque at the output shaft reflected to the motor shaft through a gearbox of ratio
@@ -210,8 +212,9 @@ pub struct ServoSample {
 impl Servo {
     /// Output-shaft speed (rad/s).
     #[must_use]
+    #[inline]
     pub fn output_speed_rad_s(&self, s: &ServoState) -> f64 {
-        s.motor_speed_rad_s / self.p.gear_ratio
+        s.motor_speed_rad_s * self.folded.inv_n
     }
 
     /// Clips a command to the travel limit (rad).
@@ -236,19 +239,36 @@ impl Servo {
         (raw, raw.clamp(-vs, vs))
     }
 
-    /// Right-hand side on x = [θ_out, ω_m, ∫e, i].
-    #[inline]
-    fn rhs(&self, x: &SVector<f64, 5>, cmd_rad: f64, load_torque_out_n_m: f64) -> SVector<f64, 5> {
+    /// What both right-hand sides share, from θ_out, ω_m and ∫e: the output speed, the
+    /// saturated PID voltage, the integrator's rate (0 while winding up against the
+    /// saturation) and the folded load factor d for the direction the power flows.
+    #[inline(always)]
+    fn loop_terms(
+        &self,
+        angle_rad: f64,
+        motor_speed_rad_s: f64,
+        integral_rad_s: f64,
+        cmd_rad: f64,
+        load_torque_out_n_m: f64,
+    ) -> (f64, f64, f64, f64) {
         let f = &self.folded;
-        let speed_out = x[1] * f.inv_n;
-        let (raw, v) = self.pid_voltage(cmd_rad, x[0], speed_out, x[2]);
-        let e = cmd_rad - x[0];
+        let speed_out = motor_speed_rad_s * f.inv_n;
+        let (raw, v) = self.pid_voltage(cmd_rad, angle_rad, speed_out, integral_rad_s);
+        let e = cmd_rad - angle_rad;
         let windup = (raw > v && e > 0.0) || (raw < v && e < 0.0);
-        let d = if load_torque_out_n_m * x[1] >= 0.0 {
+        let d = if load_torque_out_n_m * motor_speed_rad_s >= 0.0 {
             f.d
         } else {
             f.d_back
         };
+        (speed_out, v, if windup { 0.0 } else { e }, d)
+    }
+
+    /// Right-hand side on x = [θ_out, ω_m, ∫e, i].
+    #[inline]
+    fn rhs(&self, x: &SVector<f64, 5>, cmd_rad: f64, load_torque_out_n_m: f64) -> SVector<f64, 5> {
+        let f = &self.folded;
+        let (speed_out, v, de, d) = self.loop_terms(x[0], x[1], x[2], cmd_rad, load_torque_out_n_m);
         let (dw, di, i) = match self.p.electrical {
             ElectricalModel::QuasiStatic => (
                 f.a * v - f.c * x[1] - d * load_torque_out_n_m,
@@ -277,7 +297,26 @@ impl Servo {
             }
         };
         // x[4] is the electrical energy drawn, ∫ V i dt, integrated with the same RK4 weights.
-        SVector::<f64, 5>::new(speed_out, dw, if windup { 0.0 } else { e }, di, v * i)
+        SVector::<f64, 5>::new(speed_out, dw, de, di, v * i)
+    }
+
+    /// Right-hand side of the quasi-static servo (Seed eqs. 1–2 with L di/dt = 0, folded as
+    /// ω̇_m = a V − c ω_m − d T_l) on x = [θ_out, ω_m, ∫e, ∫V i dt]: the same arithmetic as
+    /// [`Servo::rhs`] without the current state, whose rate is zero here. The hot path of
+    /// the tendon vehicle's fast loop.
+    #[inline(always)]
+    fn rhs_quasi_static(
+        &self,
+        x: &SVector<f64, 4>,
+        cmd_rad: f64,
+        load_torque_out_n_m: f64,
+    ) -> SVector<f64, 4> {
+        let f = &self.folded;
+        let (speed_out, v, de, d) = self.loop_terms(x[0], x[1], x[2], cmd_rad, load_torque_out_n_m);
+        let dw = f.a * v - f.c * x[1] - d * load_torque_out_n_m;
+        // Seed eq. (1) with L di/dt = 0, i = (V − K_e ω)/R.
+        let i = (v - self.p.motor.back_emf_v_s_per_rad * x[1]) * f.inv_r;
+        SVector::<f64, 4>::new(speed_out, dw, de, v * i)
     }
 
     /// Advances the servo by `dt_s` with the command and the output-side load torque held
@@ -291,6 +330,24 @@ impl Servo {
         dt_s: f64,
     ) -> ServoSample {
         let cmd = self.clip_command(cmd_rad);
+        if self.p.electrical == ElectricalModel::QuasiStatic {
+            // The current is not a state: integrate the other four (elementwise the same
+            // operations as the five-state form, so the same numbers to the bit).
+            let x = SVector::<f64, 4>::new(s.angle_rad, s.motor_speed_rad_s, s.integral_rad_s, 0.0);
+            let x = rk4_step(&x, dt_s, |y| {
+                self.rhs_quasi_static(y, cmd, load_torque_out_n_m)
+            });
+            s.angle_rad = x[0];
+            s.motor_speed_rad_s = x[1];
+            s.integral_rad_s = x[2];
+            let (_, v) = self.pid_voltage(cmd, x[0], x[1] * self.folded.inv_n, x[2]);
+            s.current_a = motor::quasi_static_current_a(&self.p.motor, v, x[1]);
+            return ServoSample {
+                voltage_v: v,
+                current_a: s.current_a,
+                mean_power_w: x[3] / dt_s,
+            };
+        }
         let x = SVector::<f64, 5>::new(
             s.angle_rad,
             s.motor_speed_rad_s,

@@ -190,6 +190,14 @@ pub fn uniform_bend_tip(
 /// [`uniform_bend_tip`] from sin and cos of half a joint angle, θ_i/2 = Θ/2n, which the tendon
 /// geometry gives without a transcendental call (sin(Θ/2n) = ΔL/(2n b_t)); the joint angle's
 /// own sine and cosine follow by the double-angle formulas.
+///
+/// With z = e^{iθ_i} the link directions are z^k, so the tip is l Σ z^k + c_f z^n and, every
+/// link k turning at k Θ̇/n, its velocity is i Θ̇ (l/n Σ k z^k + c_f z^n): two sums, formed
+/// here in two interleaved chains (odd and even k, each advanced by z²) so that the
+/// rotations do not wait on each other. The geometric-series closed forms of the sums are not
+/// used: Σ k z^k = (Σ z^k − n z^{n+1})/(1 − z) loses digits as 1/θ_i near a straight tail,
+/// which the tail passes twice a beat. [`uniform_bend_tip_recurrence`] is the joint-by-joint
+/// reference the tests hold this to.
 #[inline]
 #[must_use]
 pub fn uniform_bend_tip_from_half_joint(
@@ -200,6 +208,94 @@ pub fn uniform_bend_tip_from_half_joint(
     cos_half_joint: f64,
     bend_rate_rad_s: f64,
 ) -> TipKinematics {
+    let n = p.joints;
+    let (sd, cd) = (
+        2.0 * sin_half_joint * cos_half_joint,
+        1.0 - 2.0 * sin_half_joint * sin_half_joint,
+    );
+    // z² advances both chains.
+    let (sd2, cd2) = (2.0 * sd * cd, cd * cd - sd * sd);
+    // Chain a holds z^k, chain b z^(k+1), k odd.
+    let (mut ca, mut sa, mut cb, mut sb) = (cd, sd, cd2, sd2);
+    let (mut sxa, mut sya, mut kxa, mut kya) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut sxb, mut syb, mut kxb, mut kyb) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut c_last, mut s_last) = (1.0f64, 0.0f64);
+    let mut k = 1usize;
+    let mut kf = 1.0f64;
+    while k < n {
+        sxa += ca;
+        sya += sa;
+        kxa += kf * ca;
+        kya += kf * sa;
+        sxb += cb;
+        syb += sb;
+        kxb += (kf + 1.0) * cb;
+        kyb += (kf + 1.0) * sb;
+        (c_last, s_last) = (cb, sb);
+        let can = ca * cd2 - sa * sd2;
+        sa = sa * cd2 + ca * sd2;
+        ca = can;
+        let cbn = cb * cd2 - sb * sd2;
+        sb = sb * cd2 + cb * sd2;
+        cb = cbn;
+        k += 2;
+        kf += 2.0;
+    }
+    if k == n {
+        sxa += ca;
+        sya += sa;
+        kxa += kf * ca;
+        kya += kf * sa;
+        (c_last, s_last) = (ca, sa);
+    }
+    let (c, s) = (c_last, s_last);
+    let link_rate = p.link_length_m * bend_rate_rad_s / n as f64;
+    let fin_rate = p.fin_chord_m * bend_rate_rad_s;
+    let x0 = p.link_length_m * (sxa + sxb) + p.fin_chord_m * c;
+    let y0 = p.link_length_m * (sya + syb) + p.fin_chord_m * s;
+    let dx0 = -link_rate * (kya + kyb) - fin_rate * s;
+    let dy0 = link_rate * (kxa + kxb) + fin_rate * c;
+    let base = [x0, y0, dx0, dy0, s, c];
+    tip_in_body_axes(&base, root_x_m, bend_rad, bend_rate_rad_s, cos_half_joint)
+}
+
+/// The trailing edge given in the D-H base frame (x₀ aft from joint 1, y₀ to starboard) as
+/// [x₀, y₀, ẋ₀, ẏ₀, sin ϕ_n, cos ϕ_n], in body axes with joint 1 at body x = `root_x_m`
+/// (x = root − x₀).
+#[inline]
+fn tip_in_body_axes(
+    base: &[f64; 6],
+    root_x_m: f64,
+    bend_rad: f64,
+    bend_rate_rad_s: f64,
+    cos_half_joint: f64,
+) -> TipKinematics {
+    let [x0, y0, dx0, dy0, sin_angle, cos_angle] = *base;
+    TipKinematics {
+        x_m: root_x_m - x0,
+        y_m: y0,
+        angle_rad: bend_rad,
+        vx_m_s: -dx0,
+        vy_m_s: dy0,
+        angle_rate_rad_s: bend_rate_rad_s,
+        sin_angle,
+        cos_angle,
+        cos_half_joint,
+    }
+}
+
+/// The joint-by-joint recurrence of [`uniform_bend_tip_from_half_joint`]: each link's
+/// direction is the previous one rotated by θ_i = Θ/n, its contribution to the tip velocity
+/// l (k/n) Θ̇ added as it comes (the form before the interleaved sums; kept as the reference
+/// of the tests).
+#[must_use]
+pub fn uniform_bend_tip_recurrence(
+    p: &TailParams,
+    root_x_m: f64,
+    bend_rad: f64,
+    bend_rate_rad_s: f64,
+) -> TipKinematics {
+    let (sin_half_joint, cos_half_joint) = (bend_rad / (2.0 * p.joints as f64)).sin_cos();
     let n = p.joints as f64;
     let (sd, cd) = (
         2.0 * sin_half_joint * cos_half_joint,
@@ -221,17 +317,8 @@ pub fn uniform_bend_tip_from_half_joint(
     y0 += p.fin_chord_m * s;
     dx0 -= p.fin_chord_m * bend_rate_rad_s * s;
     dy0 += p.fin_chord_m * bend_rate_rad_s * c;
-    TipKinematics {
-        x_m: root_x_m - x0,
-        y_m: y0,
-        angle_rad: bend_rad,
-        vx_m_s: -dx0,
-        vy_m_s: dy0,
-        angle_rate_rad_s: bend_rate_rad_s,
-        sin_angle: s,
-        cos_angle: c,
-        cos_half_joint,
-    }
+    let base = [x0, y0, dx0, dy0, s, c];
+    tip_in_body_axes(&base, root_x_m, bend_rad, bend_rate_rad_s, cos_half_joint)
 }
 
 #[cfg(test)]
@@ -266,6 +353,31 @@ mod tests {
         assert_relative_eq!(tip.sin_angle, bend.sin(), epsilon = 1e-14);
         assert_relative_eq!(tip.cos_angle, bend.cos(), epsilon = 1e-14);
         assert_relative_eq!(tip.cos_half_joint, (bend / 20.0).cos(), epsilon = 1e-14);
+    }
+
+    #[test]
+    fn interleaved_sums_equal_the_joint_recurrence() {
+        // Same sums in another order and grouping: round-off only (up to 64 rotations of
+        // ≈ 1e-16 each, summed over 64 links: below 1e-13 m and m/s on tails up to 1.6 m at
+        // up to ≈ 1.4 m/s); every joint count from 1 to 64 (odd and even ends of the two
+        // chains), bends from straight to beyond the travel.
+        for joints in 1..=64 {
+            let p = TailParams {
+                joints,
+                ..baseline()
+            };
+            for bend in [0.0, 1e-9, -3e-4, 0.2, -0.566, 1.3] {
+                let rate = 1.7;
+                let a = uniform_bend_tip(&p, -0.3, bend, rate);
+                let b = uniform_bend_tip_recurrence(&p, -0.3, bend, rate);
+                assert_relative_eq!(a.x_m, b.x_m, epsilon = 1e-13);
+                assert_relative_eq!(a.y_m, b.y_m, epsilon = 1e-13);
+                assert_relative_eq!(a.vx_m_s, b.vx_m_s, epsilon = 1e-13);
+                assert_relative_eq!(a.vy_m_s, b.vy_m_s, epsilon = 1e-13);
+                assert_relative_eq!(a.sin_angle, b.sin_angle, epsilon = 1e-13);
+                assert_relative_eq!(a.cos_angle, b.cos_angle, epsilon = 1e-13);
+            }
+        }
     }
 
     #[test]

@@ -17,13 +17,13 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{in_range, positive, ParamError};
-use crate::math::{Nu, Tau};
+use crate::math::{self, Nu, Tau};
 use crate::model::hull::{Environment, Hull, HullParams, PartMass, Strip};
 use crate::model::lighthill;
 use crate::model::servo::{Servo, ServoParams, ServoState};
 use crate::model::tail::{self, TailParams};
 use crate::model::tendon::{self, TendonParams};
-use crate::model::vehicle::{Channels, FastOut, Input, Vehicle};
+use crate::model::vehicle::{average_substeps, Channels, FastOut, Input, Vehicle};
 
 /// Lighthill thrust and fin-drag constants.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -103,6 +103,10 @@ pub struct TendonVehicle {
     amplitude_rad: f64,
     max_offset_rad: f64,
     trim_rad: f64,
+    /// 1/(2n b_t) (1/m): sin(Θ/2n) = ΔL/(2n b_t) by a product.
+    inv_chord_length_per_m: f64,
+    /// r / b_t (–), of the transmission ratio dΘ/dφ.
+    arm_over_offset: f64,
 }
 
 /// Strips of the tail (one per link, depth tapering root → peduncle) and of the fin (depth
@@ -223,6 +227,8 @@ impl TendonVehicleParams {
             amplitude_rad: self.drive.amplitude_deg.to_radians(),
             max_offset_rad: self.drive.max_offset_deg.to_radians(),
             trim_rad: self.drive.trim_deg.to_radians(),
+            inv_chord_length_per_m: 1.0 / (2.0 * self.tail.joints as f64 * self.tendon.offset_m),
+            arm_over_offset: self.tendon.arm_radius_m / self.tendon.offset_m,
         })
     }
 }
@@ -237,10 +243,30 @@ pub struct TailState {
     pub tip: tail::TipKinematics,
 }
 
+/// The tendon vehicle's fast state: the servo, and the tail kinematics of that servo state,
+/// computed once after each servo step for both the next sub-step's force and the record
+/// (`None` until the first sub-step, or for a state made by `Default`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TendonFast {
+    /// The tail servo's state.
+    pub servo: ServoState,
+    /// Tail kinematics of `servo`.
+    pub tail: Option<TailState>,
+}
+
 impl TendonVehicle {
     /// Servo-arm command of the tail-beat pattern at time `t_s` (rad).
     #[must_use]
     pub fn servo_command_rad(&self, input: &Input, t_s: f64) -> f64 {
+        let f = input.throttle.clamp(0.0, 1.0) * self.p.drive.max_tail_freq_hz;
+        self.servo_command_from_sine(input, t_s, (2.0 * std::f64::consts::PI * f * t_s).sin())
+    }
+
+    /// [`TendonVehicle::servo_command_rad`] given sin(2πft) of the beat (the fast loop
+    /// advances the beat's sine and cosine by a rotation instead of calling `sin`).
+    #[inline]
+    #[must_use]
+    pub fn servo_command_from_sine(&self, input: &Input, t_s: f64, sin_beat: f64) -> f64 {
         if let Some(a) = input.servo_rad {
             return a;
         }
@@ -249,25 +275,22 @@ impl TendonVehicle {
             .amplitude_rad
             .min(self.servo.travel_limit_rad - offset.abs())
             .max(0.0);
-        let f = input.throttle.clamp(0.0, 1.0) * self.p.drive.max_tail_freq_hz;
-        offset + amp * (2.0 * std::f64::consts::PI * f * t_s).sin()
+        offset + amp * sin_beat
     }
 
-    /// Tail kinematics for servo state `s`: one `sin_cos` and one `asin`. The half-joint angle
+    /// Tail kinematics for servo state `s`: one [`math::sin_cos`] and one [`math::asin`]. The half-joint angle
     /// comes straight from the chord relation sin(Θ/2n) = ΔL/(2n b_t) (`tendon.rs`).
     #[inline]
     #[must_use]
     pub fn tail_state(&self, s: &ServoState) -> TailState {
-        let (r, b, n) = (
-            self.p.tendon.arm_radius_m,
-            self.p.tendon.offset_m,
-            self.p.tail.joints,
-        );
-        let (sin_arm, cos_arm) = s.angle_rad.sin_cos();
-        let sh = tendon::half_joint_sin(r * sin_arm, b, n);
+        let (r, n) = (self.p.tendon.arm_radius_m, self.p.tail.joints);
+        let (sin_arm, cos_arm) = math::sin_cos(s.angle_rad);
+        // tendon::half_joint_sin and tendon::bend_per_arm_angle with their constant
+        // divisions folded into products.
+        let sh = (r * sin_arm * self.inv_chord_length_per_m).clamp(-1.0, 1.0);
         let ch = (1.0 - sh * sh).sqrt();
-        let bend = 2.0 * n as f64 * sh.asin();
-        let rate = tendon::bend_per_arm_angle(r, b, cos_arm, ch) * self.servo.output_speed_rad_s(s);
+        let bend = 2.0 * n as f64 * math::asin(sh);
+        let rate = self.arm_over_offset * cos_arm / ch * self.servo.output_speed_rad_s(s);
         TailState {
             cos_arm,
             tip: tail::uniform_bend_tip_from_half_joint(
@@ -280,25 +303,28 @@ impl TendonVehicle {
             ),
         }
     }
-}
 
-impl Vehicle for TendonVehicle {
-    type Fast = ServoState;
-
-    fn hull(&self) -> &Hull {
-        &self.hull
+    /// The cached tail state of `x`, or computed when there is none yet.
+    #[inline]
+    fn cached_tail(&self, x: &TendonFast) -> TailState {
+        match x.tail {
+            Some(t) => t,
+            None => self.tail_state(&x.servo),
+        }
     }
 
+    /// One fast sub-step given the servo command: the Lighthill force of the tail state at
+    /// the start of the step loads the servo through the taut tendon (held over the step),
+    /// then the servo advances and the tail state of its new angle is cached.
     #[inline]
-    fn fast_step(
+    fn fast_step_with_command(
         &self,
-        x: &mut ServoState,
-        input: &Input,
-        t_s: f64,
+        x: &mut TendonFast,
+        cmd_rad: f64,
         nu: &Nu,
         dt_s: f64,
     ) -> FastOut {
-        let ts = self.tail_state(x);
+        let ts = self.cached_tail(x);
         let tip = ts.tip;
         let (u, v, r) = (nu[0], nu[1], nu[5]);
         let vx = u - r * tip.y_m + tip.vx_m_s;
@@ -315,13 +341,63 @@ impl Vehicle for TendonVehicle {
         let (port, stbd) = tendon::tensions_n(m1, self.p.tendon.offset_m, tip.cos_half_joint);
         let load =
             tendon::servo_load_torque_n_m(self.p.tendon.arm_radius_m, ts.cos_arm, port, stbd);
-        let cmd = self.servo_command_rad(input, t_s);
-        let e = self.servo.step(x, cmd, load, dt_s);
+        let e = self.servo.step(&mut x.servo, cmd_rad, load, dt_s);
+        x.tail = Some(self.tail_state(&x.servo));
         FastOut {
             tau: Tau::new(f[0], f[1], 0.0, 0.0, 0.0, tip.x_m * f[1] - tip.y_m * f[0]),
             aux: [tip.sin_angle.abs(), 0.0, 0.0],
             power_w: e.mean_power_w,
         }
+    }
+}
+
+impl Vehicle for TendonVehicle {
+    type Fast = TendonFast;
+
+    fn hull(&self) -> &Hull {
+        &self.hull
+    }
+
+    #[inline]
+    fn fast_step(
+        &self,
+        x: &mut TendonFast,
+        input: &Input,
+        t_s: f64,
+        nu: &Nu,
+        dt_s: f64,
+    ) -> FastOut {
+        let cmd = self.servo_command_rad(input, t_s);
+        self.fast_step_with_command(x, cmd, nu, dt_s)
+    }
+
+    /// The sub-steps of one vehicle step with the beat's sine advanced by a rotation:
+    /// sin(ω(t + (j+1)h)) = sin(ω(t + jh)) cos ωh + cos(ω(t + jh)) sin ωh, two `sin_cos`
+    /// per vehicle step instead of one `sin` per sub-step (the same command to round-off,
+    /// ≈ 1e-16 rad per sub-step).
+    #[inline]
+    fn fast_loop(
+        &self,
+        x: &mut TendonFast,
+        input: &Input,
+        t_s: f64,
+        nu: &Nu,
+        nu_slope: &Nu,
+        dt_s: f64,
+        substeps: usize,
+    ) -> FastOut {
+        let f = input.throttle.clamp(0.0, 1.0) * self.p.drive.max_tail_freq_hz;
+        let w = 2.0 * std::f64::consts::PI * f;
+        let (mut sb, mut cb) = math::sin_cos(w * t_s);
+        let (sh, ch) = math::sin_cos(w * dt_s);
+        average_substeps(t_s, nu, nu_slope, dt_s, substeps, |t_j, nu_j| {
+            let cmd = self.servo_command_from_sine(input, t_j, sb);
+            let o = self.fast_step_with_command(x, cmd, nu_j, dt_s);
+            let sn = sb * ch + cb * sh;
+            cb = cb * ch - sb * sh;
+            sb = sn;
+            o
+        })
     }
 
     #[inline]
@@ -337,15 +413,15 @@ impl Vehicle for TendonVehicle {
         (f > 0.0).then(|| 1.0 / f)
     }
 
-    fn channels(&self, x: &ServoState, input: &Input, t_s: f64) -> Channels {
-        let ts = self.tail_state(x);
+    fn channels(&self, x: &TendonFast, input: &Input, t_s: f64) -> Channels {
+        let ts = self.cached_tail(x);
         Channels {
             servo_cmd_rad: self.servo.clip_command(self.servo_command_rad(input, t_s)),
-            servo_rad: x.angle_rad,
+            servo_rad: x.servo.angle_rad,
             tip_y_m: ts.tip.y_m,
             fin_angle_rad: ts.tip.angle_rad,
-            current_a: x.current_a,
-            motor_speed_rad_s: x.motor_speed_rad_s,
+            current_a: x.servo.current_a,
+            motor_speed_rad_s: x.servo.motor_speed_rad_s,
         }
     }
 }

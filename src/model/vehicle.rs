@@ -68,6 +68,27 @@ impl FastOut {
     }
 }
 
+/// The mean of `step(t_j, ν_j)` over the sub-steps j = 0 … n−1 of one vehicle step from
+/// `t_s`: t_j = t + j dt, and ν_j = ν + ν̇ (j + ½) dt, ν extrapolated linearly to the
+/// sub-step's midpoint (docs/model.md §7).
+#[inline]
+pub fn average_substeps(
+    t_s: f64,
+    nu: &Nu,
+    nu_slope: &Nu,
+    dt_s: f64,
+    substeps: usize,
+    mut step: impl FnMut(f64, &Nu) -> FastOut,
+) -> FastOut {
+    let mut avg = FastOut::default();
+    for j in 0..substeps {
+        let nu_j = nu + nu_slope * ((j as f64 + 0.5) * dt_s);
+        avg.accumulate(&step(t_s + j as f64 * dt_s, &nu_j));
+    }
+    avg.scale(1.0 / substeps as f64);
+    avg
+}
+
 /// Instantaneous actuator channels, sampled at the end of each vehicle step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Channels {
@@ -94,6 +115,26 @@ pub trait Vehicle: Sync {
     /// One fast sub-step from time `t_s`, with ν held.
     fn fast_step(&self, x: &mut Self::Fast, input: &Input, t_s: f64, nu: &Nu, dt_s: f64)
         -> FastOut;
+    /// The fast sub-steps of one vehicle step from time `t_s`: `substeps` steps of `dt_s`,
+    /// each seeing ν extrapolated to its midpoint, ν + ν̇ (j + ½) dt (docs/model.md §7), and
+    /// their outputs averaged. The default calls [`Vehicle::fast_step`]; a vehicle may
+    /// override it to share work between its sub-steps, with the same result.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn fast_loop(
+        &self,
+        x: &mut Self::Fast,
+        input: &Input,
+        t_s: f64,
+        nu: &Nu,
+        nu_slope: &Nu,
+        dt_s: f64,
+        substeps: usize,
+    ) -> FastOut {
+        average_substeps(t_s, nu, nu_slope, dt_s, substeps, |t_j, nu_j| {
+            self.fast_step(x, input, t_j, nu_j, dt_s)
+        })
+    }
     /// External generalised force for the hull given ν (evaluated at every RK4 stage) and the
     /// averaged fast output.
     fn tau(&self, nu: &Nu, avg: &FastOut) -> Tau;

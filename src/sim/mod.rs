@@ -17,9 +17,9 @@ use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check, limits, positive, ParamError, SimError};
-use crate::math::{rk4_step, rzyx, tzyx, Eta, Nu, Tau, Vector3};
+use crate::math::{rk4_step, rzyx_trig, tzyx_trig, Eta, EulerTrig, Nu, Tau, Vector3};
 use crate::model::hull::Hull;
-use crate::model::vehicle::{Channels, FastOut, Input, Vehicle};
+use crate::model::vehicle::{Channels, Input, Vehicle};
 
 /// Step sizes of the two loops, and the wall-clock deadline a run must meet.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -208,8 +208,15 @@ pub const STATE_NAMES: [&str; 12] = [
 #[inline]
 #[must_use]
 pub fn kinematics(eta: &Eta, nu: &Nu) -> Eta {
-    let j1 = rzyx(eta[3], eta[4], eta[5]);
-    let j2 = tzyx(eta[3], eta[4]);
+    kinematics_trig(&EulerTrig::new(eta[3], eta[4], eta[5]), nu)
+}
+
+/// [`kinematics`] from the Euler angles' sines and cosines.
+#[inline]
+#[must_use]
+pub fn kinematics_trig(trig: &EulerTrig, nu: &Nu) -> Eta {
+    let j1 = rzyx_trig(trig);
+    let j2 = tzyx_trig(trig);
     let p = j1 * Vector3::new(nu[0], nu[1], nu[2]);
     let a = j2 * Vector3::new(nu[3], nu[4], nu[5]);
     Eta::new(p.x, p.y, p.z, a.x, a.y, a.z)
@@ -222,10 +229,13 @@ pub fn kinematics(eta: &Eta, nu: &Nu) -> Eta {
 pub fn state_rate(hull: &Hull, x: &SVector<f64, 12>, tau: &Tau) -> SVector<f64, 12> {
     let eta: Eta = x.fixed_rows::<6>(0).into_owned();
     let nu: Nu = x.fixed_rows::<6>(6).into_owned();
+    // One set of Euler-angle sines and cosines for J(η) and g(η).
+    let trig = EulerTrig::new(eta[3], eta[4], eta[5]);
     let mut d = SVector::<f64, 12>::zeros();
-    d.fixed_rows_mut::<6>(0).copy_from(&kinematics(&eta, &nu));
+    d.fixed_rows_mut::<6>(0)
+        .copy_from(&kinematics_trig(&trig, &nu));
     d.fixed_rows_mut::<6>(6)
-        .copy_from(&hull.acceleration(&eta, &nu, tau));
+        .copy_from(&hull.acceleration_trig(&trig, &nu, tau));
     d
 }
 
@@ -278,13 +288,7 @@ pub fn simulate<V: Vehicle>(
         // plain hold is first order (the tail-beat recoil in v and r makes that error large).
         let slope = (nu - nu_prev) / h;
         nu_prev = nu;
-        let mut avg = FastOut::default();
-        for j in 0..substeps {
-            let nu_j = nu + slope * ((j as f64 + 0.5) * hf);
-            let o = vehicle.fast_step(&mut fast, &input, t + j as f64 * hf, &nu_j, hf);
-            avg.accumulate(&o);
-        }
-        avg.scale(1.0 / substeps as f64);
+        let avg = vehicle.fast_loop(&mut fast, &input, t, &nu, &slope, hf, substeps);
 
         x = rk4_step(&x, h, |s| {
             let nu: Nu = s.fixed_rows::<6>(6).into_owned();

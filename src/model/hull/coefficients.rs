@@ -383,7 +383,7 @@ impl Hull {
             M,
             M_inv,
             surge_drag_kg_per_m: 0.0,
-            strips: Vec::new(),
+            strips: Default::default(),
             weight_n: c.mass_kg * G_M_S2,
             buoyancy_n: c.buoyancy_n,
             r_g_m: Vector3::new(0.0, 0.0, c.cg_below_cb_m),

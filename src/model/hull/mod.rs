@@ -29,7 +29,7 @@ pub mod forms;
 pub use super::body_lift::{body_lift_constant_kg_per_m, body_lift_force, munk_moment};
 pub use super::parts::{pitch_yaw_inertia_kg_m2, PartMass};
 use crate::error::{check, in_range, non_negative, positive, ParamError};
-use crate::math::{skew, Eta, Matrix3, Matrix6, Nu, Tau, Vector3, G_M_S2};
+use crate::math::{skew, Eta, EulerTrig, Matrix3, Matrix6, Nu, Tau, Vector3, G_M_S2};
 pub use coefficients::{CoefficientHull, HullCoefficients, HullSpec};
 use forms::{cross_flow_stations, linear_damping_from_time_constants, LiftDrag};
 pub use forms::{AxialDragForm, CrossFlowRule, CrossFlowSection};
@@ -353,8 +353,22 @@ pub fn restoring_forces(
     r_g_m: &Vector3,
     r_b_m: &Vector3,
 ) -> Tau {
-    let (sth, cth) = theta_rad.sin_cos();
-    let (sphi, cphi) = phi_rad.sin_cos();
+    let trig = EulerTrig::new(phi_rad, theta_rad, 0.0);
+    restoring_forces_trig(weight_n, buoyancy_n, &trig, r_g_m, r_b_m)
+}
+
+/// [`restoring_forces`] from the sines and cosines of the Euler angles, shared with the
+/// kinematics J(η) (MSS `gvect.m`).
+#[inline]
+#[must_use]
+pub fn restoring_forces_trig(
+    weight_n: f64,
+    buoyancy_n: f64,
+    trig: &EulerTrig,
+    r_g_m: &Vector3,
+    r_b_m: &Vector3,
+) -> Tau {
+    let (sth, cth, sphi, cphi) = (trig.sin_theta, trig.cos_theta, trig.sin_phi, trig.cos_phi);
     let (w, b) = (weight_n, buoyancy_n);
     Tau::new(
         (w - b) * sth,
@@ -369,14 +383,83 @@ pub fn restoring_forces(
 /// Number of strips along the hull for the cross-flow integral (MSS uses 20).
 pub const HULL_STRIPS: usize = 20;
 
-/// Cross-flow strip with its precomputed drag factor ½ ρ C_D,c h dx (kg/m), and whether it
-/// also acts in heave (the hull's round sections) or only sideways (a flat tail section,
-/// whose depth is not its width).
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct DragStrip {
-    x_m: f64,
-    k_kg_per_m: f64,
-    heave: bool,
+/// The cross-flow strips with their precomputed drag factors ½ ρ C_D,c h dx (kg/m), as a
+/// structure of arrays in two groups: strips that act in sway and heave (the hull's round
+/// sections) and strips that act sideways only (a flat tail section, whose depth is not its
+/// width). Each group is padded with empty strips (k = 0) to a multiple of [`LANES`], so the
+/// sums run in independent lanes that the compiler can vectorise (the same strips, the sum
+/// taken in another order: round-off only).
+#[derive(Debug, Clone, PartialEq, Default)]
+struct DragStrips {
+    both_x_m: Vec<f64>,
+    both_k_kg_per_m: Vec<f64>,
+    sway_x_m: Vec<f64>,
+    sway_k_kg_per_m: Vec<f64>,
+}
+
+/// Lanes of the cross-flow sums.
+const LANES: usize = 4;
+
+impl DragStrips {
+    fn push(&mut self, x_m: f64, k_kg_per_m: f64, heave: bool) {
+        let (x, k) = if heave {
+            (&mut self.both_x_m, &mut self.both_k_kg_per_m)
+        } else {
+            (&mut self.sway_x_m, &mut self.sway_k_kg_per_m)
+        };
+        x.push(x_m);
+        k.push(k_kg_per_m);
+    }
+
+    fn pad(&mut self) {
+        for (x, k) in [
+            (&mut self.both_x_m, &mut self.both_k_kg_per_m),
+            (&mut self.sway_x_m, &mut self.sway_k_kg_per_m),
+        ] {
+            while x.len() % LANES != 0 {
+                x.push(0.0);
+                k.push(0.0);
+            }
+        }
+    }
+
+    /// Cross-flow forces (Y, Z, M, N) for sway v, heave w, pitch rate q and yaw rate r: each
+    /// strip at x sees v + x r and w − x q and gives −k |·|(·) (MSS `crossFlowDrag.m`).
+    #[inline]
+    fn forces(&self, v: f64, w: f64, q: f64, r: f64) -> (f64, f64, f64, f64) {
+        let (mut y, mut z, mut m, mut n) =
+            ([0.0f64; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for (xs, ks) in self
+            .both_x_m
+            .chunks_exact(LANES)
+            .zip(self.both_k_kg_per_m.chunks_exact(LANES))
+        {
+            for l in 0..LANES {
+                let vy = v + xs[l] * r;
+                let vz = w - xs[l] * q;
+                let fy = -ks[l] * vy.abs() * vy;
+                let fz = -ks[l] * vz.abs() * vz;
+                y[l] += fy;
+                z[l] += fz;
+                n[l] += xs[l] * fy;
+                m[l] -= xs[l] * fz;
+            }
+        }
+        for (xs, ks) in self
+            .sway_x_m
+            .chunks_exact(LANES)
+            .zip(self.sway_k_kg_per_m.chunks_exact(LANES))
+        {
+            for l in 0..LANES {
+                let vy = v + xs[l] * r;
+                let fy = -ks[l] * vy.abs() * vy;
+                y[l] += fy;
+                n[l] += xs[l] * fy;
+            }
+        }
+        let sum = |a: [f64; LANES]| (a[0] + a[1]) + (a[2] + a[3]);
+        (sum(y), sum(z), sum(m), sum(n))
+    }
 }
 
 /// Hull model with every matrix precomputed; the per-step work is [`Hull::acceleration`].
@@ -395,7 +478,7 @@ pub struct Hull {
     pub M_inv: Matrix6,
     /// ½ ρ C_D,x π b² (kg/m): surge drag X = −k |u| u.
     pub surge_drag_kg_per_m: f64,
-    strips: Vec<DragStrip>,
+    strips: DragStrips,
     /// Weight W (N).
     pub weight_n: f64,
     /// Buoyancy B (N).
@@ -495,25 +578,26 @@ impl Hull {
             })?
             .inverse();
 
-        let mut strips = Vec::with_capacity(HULL_STRIPS + 1 + appendages.len());
+        let mut strips = DragStrips::default();
         for (x, dx) in cross_flow_stations(p.cross_flow_rule, a, HULL_STRIPS) {
             let h = match p.cross_flow_section {
                 CrossFlowSection::Spheroid => 2.0 * b * (1.0 - (x / a).powi(2)).max(0.0).sqrt(),
                 CrossFlowSection::Cylinder => 2.0 * b,
             };
-            strips.push(DragStrip {
-                x_m: x,
-                k_kg_per_m: 0.5 * rho * p.cross_flow_drag_coefficient * h * dx,
-                heave: p.cross_flow_in_heave,
-            });
+            strips.push(
+                x,
+                0.5 * rho * p.cross_flow_drag_coefficient * h * dx,
+                p.cross_flow_in_heave,
+            );
         }
         for s in appendages.iter().filter(|s| s.drag_coefficient > 0.0) {
-            strips.push(DragStrip {
-                x_m: s.x_m,
-                k_kg_per_m: 0.5 * rho * s.drag_coefficient * s.depth_m * s.length_m,
-                heave: false,
-            });
+            strips.push(
+                s.x_m,
+                0.5 * rho * s.drag_coefficient * s.depth_m * s.length_m,
+                false,
+            );
         }
+        strips.pad();
 
         let weight_n = m * G_M_S2;
         let buoyancy_n = m_disp * G_M_S2;
@@ -626,21 +710,7 @@ impl Hull {
     #[inline]
     fn geometry_damping_force(&self, nu: &Nu) -> Tau {
         let (u, v, w, p, q, r) = (nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]);
-        let (mut y, mut z, mut m, mut n) = (0.0, 0.0, 0.0, 0.0);
-        for s in &self.strips {
-            let vy = v + s.x_m * r;
-            let vz = w - s.x_m * q;
-            let fy = -s.k_kg_per_m * vy.abs() * vy;
-            let fz = if s.heave {
-                -s.k_kg_per_m * vz.abs() * vz
-            } else {
-                0.0
-            };
-            y += fy;
-            z += fz;
-            n += s.x_m * fy;
-            m -= s.x_m * fz;
-        }
+        let (y, z, m, n) = self.strips.forces(v, w, q, r);
         let (x, z_ld) = match &self.lift_drag {
             Some(ld) => ld.force(u, v, w),
             None => (-self.surge_drag_kg_per_m * u.abs() * u, 0.0),
@@ -658,11 +728,17 @@ impl Hull {
     /// Restoring force g(η) (on the left-hand side of the equation of motion).
     #[must_use]
     pub fn restoring(&self, eta: &Eta) -> Tau {
-        restoring_forces(
+        self.restoring_trig(&EulerTrig::new(eta[3], eta[4], 0.0))
+    }
+
+    /// [`Hull::restoring`] from the Euler angles' sines and cosines.
+    #[inline]
+    #[must_use]
+    pub fn restoring_trig(&self, trig: &EulerTrig) -> Tau {
+        restoring_forces_trig(
             self.weight_n,
             self.buoyancy_n,
-            eta[4],
-            eta[3],
+            trig,
             &self.r_g_m,
             &Vector3::zeros(),
         )
@@ -716,9 +792,17 @@ impl Hull {
     #[inline]
     #[must_use]
     pub fn acceleration(&self, eta: &Eta, nu: &Nu, tau: &Tau) -> Nu {
+        self.acceleration_trig(&EulerTrig::new(eta[3], eta[4], eta[5]), nu, tau)
+    }
+
+    /// [`Hull::acceleration`] from the Euler angles' sines and cosines (computed once per
+    /// RK4 stage and shared with the kinematics J(η), `sim::state_rate`).
+    #[inline]
+    #[must_use]
+    pub fn acceleration_trig(&self, trig: &EulerTrig, nu: &Nu, tau: &Tau) -> Nu {
         self.M_inv
             * (tau - self.coriolis_force(nu) + self.damping_force(nu) + self.lift_force(nu)
-                - self.restoring(eta))
+                - self.restoring_trig(trig))
     }
 }
 
