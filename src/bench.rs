@@ -1,13 +1,19 @@
 //! `robosalmon bench`: the real-time factor (simulated seconds per wall second) of each
-//! manoeuvre of each shipped vehicle, on the calling thread (one core). Each row times one
-//! simulation (one execute phase); the phase-averaged turn and zig-zag metrics cost
-//! `execute_phases` of them (8 by default) on a vehicle with a tail beat.
+//! manoeuvre of each shipped vehicle, on the calling thread (one core), with the time of one
+//! fast sub-step and of one vehicle step. Each row times one simulation (one execute phase);
+//! the phase-averaged turn and zig-zag metrics cost `execute_phases` of them (8 by default)
+//! on a vehicle with a tail beat.
 
 use std::time::Instant;
 
-use crate::config::VehicleConfig;
+use nalgebra::SVector;
+
+use crate::config::{Model, VehicleConfig};
 use crate::error::LoadError;
 use crate::maneuver::Maneuver;
+use crate::math::{rk4_step, Nu};
+use crate::model::vehicle::{FastOut, Input, Vehicle};
+use crate::sim::{state_rate, SimSettings};
 
 /// One benchmark row.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,14 +26,80 @@ pub struct BenchRow {
     pub simulated_s: f64,
     /// Median wall time (s).
     pub wall_s: f64,
+    /// Vehicle steps simulated.
+    pub vehicle_steps: usize,
 }
 
-/// Times every manoeuvre of each shipped vehicle `repeat` times.
+/// Cost of the two loops of one vehicle, each timed on its own (median of repeats).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepCost {
+    /// One fast sub-step (s): servo or motor, tendon and tail or propeller and rudder.
+    pub fast_substep_s: f64,
+    /// One RK4 step of the hull (four evaluations of the 12-state rate) (s).
+    pub hull_step_s: f64,
+    /// Fast sub-steps per vehicle step.
+    pub substeps: usize,
+}
+
+/// Times `fast_step` and the hull's RK4 step of `v` on their own: 4000 sub-steps and 1000
+/// hull steps at full throttle and half steer, from a state already swimming, `repeat` times.
+fn step_cost<V: Vehicle>(v: &V, sim: &SimSettings, repeat: usize) -> StepCost {
+    let substeps = sim.substeps().unwrap_or(1);
+    let hf = sim.dt_vehicle_s / substeps as f64;
+    let input = Input {
+        throttle: 1.0,
+        steer: 0.5,
+        ..Input::default()
+    };
+    let nu = Nu::new(0.4, 0.01, 0.0, 0.0, 0.0, 0.1);
+    let mut fast = V::Fast::default();
+    let mut avg = FastOut::default();
+    for k in 0..200 {
+        avg = v.fast_step(&mut fast, &input, k as f64 * hf, &nu, hf);
+    }
+    let (n_fast, n_hull) = (4000, 1000);
+    let (mut fast_t, mut hull_t) = (Vec::new(), Vec::new());
+    for _ in 0..repeat.max(1) {
+        let mut x = fast;
+        let t0 = Instant::now();
+        for k in 0..n_fast {
+            std::hint::black_box(v.fast_step(&mut x, &input, k as f64 * hf, &nu, hf));
+        }
+        fast_t.push(t0.elapsed().as_secs_f64() / n_fast as f64);
+        let mut s = SVector::<f64, 12>::zeros();
+        s[6] = 0.4;
+        let t0 = Instant::now();
+        for _ in 0..n_hull {
+            s = rk4_step(&s, sim.dt_vehicle_s, |y| {
+                let nu: Nu = y.fixed_rows::<6>(6).into_owned();
+                state_rate(v.hull(), y, &v.tau(&nu, &avg))
+            });
+            s = std::hint::black_box(s);
+        }
+        hull_t.push(t0.elapsed().as_secs_f64() / n_hull as f64);
+    }
+    StepCost {
+        fast_substep_s: median(&mut fast_t),
+        hull_step_s: median(&mut hull_t),
+        substeps,
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// The rows of [`measure`] and each vehicle's loop costs.
+pub type Measured = (Vec<BenchRow>, Vec<(String, StepCost)>);
+
+/// Times every manoeuvre of each shipped vehicle `repeat` times, and each vehicle's two loops.
 ///
 /// # Errors
 /// If a default vehicle file cannot be loaded or a simulation fails.
-pub fn measure(repeat: usize) -> Result<Vec<BenchRow>, LoadError> {
+pub fn measure(repeat: usize) -> Result<Measured, LoadError> {
     let mut rows = Vec::new();
+    let mut costs = Vec::new();
     for name in [
         "tendon",
         "propeller",
@@ -39,44 +111,67 @@ pub fn measure(repeat: usize) -> Result<Vec<BenchRow>, LoadError> {
         for m in Maneuver::ALL {
             let mut times = Vec::with_capacity(repeat.max(1));
             let mut simulated = 0.0;
+            let mut steps = 0;
             for _ in 0..repeat.max(1) {
                 let t0 = Instant::now();
                 let r = cfg.run(m);
                 times.push(t0.elapsed().as_secs_f64());
                 if let Ok((_, traj)) = r {
                     simulated = traj.t_s.last().copied().unwrap_or(0.0);
+                    steps = traj.len().saturating_sub(1);
                 }
             }
-            times.sort_by(f64::total_cmp);
             rows.push(BenchRow {
                 vehicle: name.to_string(),
                 maneuver: m,
                 simulated_s: simulated,
-                wall_s: times[times.len() / 2],
+                wall_s: median(&mut times),
+                vehicle_steps: steps,
             });
         }
+        let cost = match &cfg.model {
+            Model::Tendon(v) => step_cost(v.as_ref(), &cfg.sim, repeat),
+            Model::Propeller(v) => step_cost(v.as_ref(), &cfg.sim, repeat),
+            Model::Auv(v) => step_cost(v.as_ref(), &cfg.sim, repeat),
+        };
+        costs.push((name.to_string(), cost));
     }
-    Ok(rows)
+    Ok((rows, costs))
 }
 
-/// Runs [`measure`] and formats the table.
+/// Runs [`measure`] and formats the tables.
 ///
 /// # Errors
 /// As [`measure`].
 pub fn run(repeat: usize) -> Result<String, LoadError> {
-    let rows = measure(repeat)?;
+    let (rows, costs) = measure(repeat)?;
     let mut s = format!(
-        "{:<17} {:<8} {:>12} {:>12} {:>16}\n",
-        "vehicle", "maneuver", "simulated_s", "wall_ms", "real_time_factor"
+        "{:<17} {:<8} {:>12} {:>12} {:>16} {:>16}\n",
+        "vehicle", "maneuver", "simulated_s", "wall_ms", "real_time_factor", "vehicle_step_us"
     );
     for r in rows {
         s.push_str(&format!(
-            "{:<17} {:<8} {:>12.1} {:>12.3} {:>16.0}\n",
+            "{:<17} {:<8} {:>12.1} {:>12.3} {:>16.0} {:>16.3}\n",
             r.vehicle,
             r.maneuver.name(),
             r.simulated_s,
             1e3 * r.wall_s,
-            r.simulated_s / r.wall_s
+            r.simulated_s / r.wall_s,
+            1e6 * r.wall_s / r.vehicle_steps.max(1) as f64
+        ));
+    }
+    s.push_str(&format!(
+        "\n{:<17} {:>16} {:>9} {:>16} {:>22}\n",
+        "vehicle", "fast_substep_ns", "substeps", "hull_rk4_step_ns", "loops_per_vehicle_step_ns"
+    ));
+    for (name, c) in costs {
+        s.push_str(&format!(
+            "{:<17} {:>16.1} {:>9} {:>16.1} {:>22.1}\n",
+            name,
+            1e9 * c.fast_substep_s,
+            c.substeps,
+            1e9 * c.hull_step_s,
+            1e9 * (c.substeps as f64 * c.fast_substep_s + c.hull_step_s)
         ));
     }
     Ok(s)
@@ -123,18 +218,30 @@ pub struct Throughput {
     pub evaluated_s: f64,
     /// Time to build one design's vehicle from the spec and the design, mean (s).
     pub build_s: f64,
-    /// (threads, wall time, evaluations per second) of whole study runs.
-    pub runs: Vec<(usize, f64, f64)>,
+    /// Every whole study run in the order run: (threads, wall time of its evaluations,
+    /// evaluations per second, wall time of the whole run with its set-up, baseline and
+    /// summaries).
+    pub runs: Vec<(usize, f64, f64, f64)>,
 }
 
 impl Throughput {
-    /// Parallel efficiency of the 2-thread run against the 1-thread run.
+    /// Median evaluations per second of the runs on `threads` threads.
+    #[must_use]
+    pub fn rate(&self, threads: usize) -> f64 {
+        let mut r: Vec<f64> = self
+            .runs
+            .iter()
+            .filter(|r| r.0 == threads)
+            .map(|r| r.2)
+            .collect();
+        median(&mut r)
+    }
+
+    /// Parallel efficiency on 2 threads: the median 2-thread rate over twice the median
+    /// 1-thread rate, from runs taken alternately.
     #[must_use]
     pub fn efficiency(&self) -> f64 {
-        match self.runs.as_slice() {
-            [(1, _, e1), (2, _, e2), ..] => e2 / e1 / 2.0,
-            _ => f64::NAN,
-        }
+        self.rate(2) / self.rate(1) / 2.0
     }
 
     /// Evaluator overhead beyond the simulation: (through the evaluator − bare) / bare, on
@@ -145,7 +252,12 @@ impl Throughput {
     }
 }
 
-/// Measures study throughput with `evaluations` designs at 1 and 2 threads.
+/// Measures study throughput with `evaluations` designs: three rounds of one 1-thread and one
+/// 2-thread run, the order alternating from round to round (1, 2 · 2, 1 · 1, 2), so that a
+/// disturbance of the machine or a change of its clock during the measurement falls on both
+/// thread counts alike; each run's rate is over the wall time of its evaluations (the
+/// serial set-up of the output folder, the baseline design evaluated outside the budget and
+/// the summaries are timed apart, in the whole-run wall time).
 ///
 /// # Errors
 /// The study cannot be built or run.
@@ -203,14 +315,14 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
     let n = pts.len().max(1) as f64;
     let (bare_s, evaluated_s, build_s) = (bare_total / n, evaluated_total / n, build_total / n);
     let mut runs = Vec::new();
-    for threads in [1, 2] {
+    for (k, threads) in [1, 2, 2, 1, 1, 2].into_iter().enumerate() {
         let opts = RunOptions {
             threads,
             resume: false,
             farm: None,
         };
         let mut out = crate::outdir::Output::claim(
-            &dir.join(format!("out-{threads}")),
+            &dir.join(format!("out-{k}")),
             "run",
             &study.input_files(),
         )
@@ -218,7 +330,12 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
         let res = run(&study, &opts, &mut out, &NoProgress).map_err(|e| e.to_string())?;
         out.finish().map_err(|e| e.to_string())?;
         let n = res.counts.evaluated;
-        runs.push((threads, res.wall_s, n as f64 / res.wall_s));
+        runs.push((
+            threads,
+            res.evaluation_wall_s,
+            n as f64 / res.evaluation_wall_s,
+            res.wall_s,
+        ));
     }
     let _ = std::fs::remove_dir_all(&dir);
     Ok(Throughput {

@@ -31,13 +31,13 @@ pub fn bench(repeat: usize) -> anyhow::Result<()> {
         "\nStudy throughput: {} turning circles (150 s, tendon vehicle), Latin hypercube\n",
         t.evaluations
     );
-    for (threads, wall, eps) in &t.runs {
+    for (threads, wall, eps, whole) in &t.runs {
         s.push_str(&format!(
-            "  {threads} thread(s): {eps:8.1} evaluations/s ({wall:.2} s)\n"
+            "  {threads} thread(s): {eps:8.1} evaluations/s ({wall:.2} s of evaluations, {whole:.2} s with set-up, baseline and summaries)\n"
         ));
     }
     s.push_str(&format!(
-        "  parallel efficiency on 2 threads: {:.1} %\n  evaluator overhead beyond the simulation, same designs side by side in batches of ten (1 thread): {:.2} %\n    ({:.3} ms per design through the evaluator, {:.3} ms bare; building a design's vehicle {:.1} µs)\n",
+        "  parallel efficiency on 2 threads (median rates of the runs above): {:.1} %\n  evaluator overhead beyond the simulation, same designs side by side in batches of ten (1 thread): {:.2} %\n    ({:.3} ms per design through the evaluator, {:.3} ms bare; building a design's vehicle {:.1} µs)\n",
         100.0 * t.efficiency(),
         100.0 * t.overhead(),
         1e3 * t.evaluated_s,

@@ -524,7 +524,10 @@ impl<'p, P: Problem> Evaluator<'p, P> {
             got.into_iter().map(|(_, r)| Ok(r)).collect()
         } else {
             self.pool.install(|| {
+                // One task per point (no runs of points on one thread that another thread,
+                // idle at the end of the batch, cannot take).
                 new.par_iter()
+                    .with_max_len(1)
                     .map(|&j| {
                         let t0 = Instant::now();
                         let result = problem.evaluate(&points[j], limit.map(Deadline::after));

@@ -19,25 +19,51 @@ pub fn execute_delays_s<V: Vehicle>(v: &V, phases: usize) -> Vec<f64> {
 }
 
 /// Runs `once` at every execute delay; its first trajectory and every run's metrics. A failed
-/// phase fails the manoeuvre, naming the phase.
-pub(super) fn over_phases<M>(
+/// phase fails the manoeuvre, naming the phase (the first failing phase in order).
+///
+/// Inside a rayon pool (a study's evaluator) the phases run as separate tasks, so that an idle
+/// thread at the end of a batch takes phases of a design still running instead of waiting
+/// for it; the results are combined in phase order, so they do not depend on the thread
+/// count. Outside a pool (a single run on the calling thread) they run in order and stop at
+/// the first failure.
+pub(super) fn over_phases<M: Send>(
     delays: &[f64],
-    mut once: impl FnMut(f64) -> Result<(M, Trajectory), SimError>,
+    once: impl Fn(f64) -> Result<(M, Trajectory), SimError> + Sync,
 ) -> Result<(Vec<M>, Trajectory), SimError> {
-    let mut metrics = Vec::with_capacity(delays.len());
+    use rayon::prelude::*;
+    let name = |k: usize, e: SimError| match e {
+        SimError::Param(p) if delays.len() > 1 => SimError::Param(ParamError {
+            reason: format!("{} (execute phase {k} of {})", p.reason, delays.len()),
+            ..p
+        }),
+        other => other,
+    };
+    // Each phase's metrics, and the trajectory of the first phase only.
+    let run = |k: usize, d: f64| -> Result<(M, Option<Trajectory>), SimError> {
+        let (m, t) = once(d).map_err(|e| name(k, e))?;
+        Ok((m, (k == 0).then_some(t)))
+    };
+    let runs: Vec<(M, Option<Trajectory>)> =
+        if delays.len() > 1 && rayon::current_thread_index().is_some() {
+            let all: Vec<_> = delays
+                .par_iter()
+                .enumerate()
+                .with_max_len(1)
+                .map(|(k, &d)| run(k, d))
+                .collect();
+            all.into_iter().collect::<Result<_, _>>()?
+        } else {
+            delays
+                .iter()
+                .enumerate()
+                .map(|(k, &d)| run(k, d))
+                .collect::<Result<_, _>>()?
+        };
+    let mut metrics = Vec::with_capacity(runs.len());
     let mut first = None;
-    for (k, &d) in delays.iter().enumerate() {
-        let (m, t) = once(d).map_err(|e| match e {
-            SimError::Param(p) if delays.len() > 1 => SimError::Param(ParamError {
-                reason: format!("{} (execute phase {k} of {})", p.reason, delays.len()),
-                ..p
-            }),
-            other => other,
-        })?;
+    for (m, t) in runs {
         metrics.push(m);
-        if first.is_none() {
-            first = Some(t);
-        }
+        first = first.or(t);
     }
     Ok((metrics, first.unwrap_or_default()))
 }

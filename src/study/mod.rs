@@ -376,7 +376,9 @@ pub fn run(
     .with_time_limit(study.file.time_limit_s)
     .with_farm(opts.farm)
     .with_journal(journal, replay);
+    let t_eval = Instant::now();
     let result = drive(opt.as_mut(), &mut ev, study.file.budget, progress);
+    let evaluation_wall_s = t_eval.elapsed().as_secs_f64();
     progress.finish();
     result?;
     let records = ev.records().to_vec();
@@ -416,6 +418,7 @@ pub fn run(
         busy_s: ev.busy_s,
         records,
         wall_s: t0.elapsed().as_secs_f64(),
+        evaluation_wall_s,
         best,
         pareto,
         threads,

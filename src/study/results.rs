@@ -28,6 +28,9 @@ pub struct StudyResult {
     pub counts: Counts,
     /// Wall time of this run (s).
     pub wall_s: f64,
+    /// Wall time of the evaluations alone (s): the ask/evaluate/tell loop, without the
+    /// output folder's set-up, the baseline evaluated outside the budget and the summaries.
+    pub evaluation_wall_s: f64,
     /// Summed evaluation time inside the simulation (s).
     pub busy_s: f64,
     /// Index of the best (or chosen compromise) design.
