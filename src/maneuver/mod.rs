@@ -32,7 +32,7 @@ pub use zigzag::{zigzag, zigzag_once, ZigzagMetrics, ZigzagSettings};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{positive, ParamError, SimError};
-use crate::model::vehicle::Vehicle;
+use crate::model::vehicle::{Input, Vehicle};
 use crate::sim::{SimSettings, Trajectory};
 use signal::centred_mean;
 
@@ -406,6 +406,26 @@ pub(crate) fn approach_drift_deg(traj: &Trajectory, w: usize, i_exec: usize) -> 
         .map(|p| (p - p0).abs())
         .fold(0.0, f64::max)
         .to_degrees()
+}
+
+/// The straight approach at full throttle that the execute phases of a turn or a zig-zag
+/// share, run to `approach_s` (checked against the run limits under `key` first).
+pub(crate) fn straight_approach<'v, V: Vehicle>(
+    v: &'v V,
+    sim: &SimSettings,
+    key: &str,
+    approach_s: f64,
+) -> Result<crate::sim::Run<'v, V>, SimError> {
+    sim.check_run(key, approach_s)?;
+    let mut straight = |_: f64, _: &crate::math::Eta, _: &crate::math::Nu| Input {
+        throttle: 1.0,
+        steer: 0.0,
+        servo_rad: None,
+        switch: None,
+    };
+    let mut run = crate::sim::Run::start(v, sim, approach_s, &mut straight)?;
+    run.advance(approach_s, &mut straight)?;
+    Ok(run)
 }
 
 /// Cycle-averaged heading relative to its value at `i_exec` (rad).

@@ -3,10 +3,11 @@
 use super::metrics::define_metrics;
 use super::phases::{execute_delays_s, mean_by, over_phases, range_by};
 use super::signal::{centred_mean, first_crossing, kasa_circle_fit, mean, sample_at};
-use super::{approach_drift_deg, heading_change, period_samples, too_short};
+use super::{approach_drift_deg, heading_change, period_samples, straight_approach, too_short};
 use crate::error::SimError;
+use crate::math::{Eta, Nu};
 use crate::model::vehicle::{Input, Vehicle};
-use crate::sim::{simulate, SimSettings, Trajectory};
+use crate::sim::{simulate, Run, SimSettings, Trajectory};
 use serde::{Deserialize, Serialize};
 
 /// Turning-circle settings (`[maneuvers.turn]`): the straight approach at full throttle,
@@ -81,8 +82,20 @@ pub fn turning_circle<V: Vehicle>(
     phases: usize,
 ) -> Result<(TurnMetrics, Trajectory), SimError> {
     let delays = execute_delays_s(v, phases);
+    // The straight approach up to the first execute is common to every phase: simulated
+    // once, each phase branches from it (the same trajectories to the bit).
+    let prefix = if delays.len() > 1 {
+        Some(straight_approach(
+            v,
+            sim,
+            "maneuvers.turn.approach_s",
+            s.approach_s,
+        )?)
+    } else {
+        None
+    };
     let (runs, traj) = over_phases(&delays, |d| {
-        turning_circle_once(
+        turning_circle_from(
             v,
             sim,
             &TurnSettings {
@@ -91,6 +104,7 @@ pub fn turning_circle<V: Vehicle>(
                 max_duration_s: s.max_duration_s + d,
                 ..*s
             },
+            prefix.as_ref(),
         )
     })?;
     Ok((
@@ -119,18 +133,33 @@ pub fn turning_circle_once<V: Vehicle>(
     sim: &SimSettings,
     s: &TurnSettings,
 ) -> Result<(TurnMetrics, Trajectory), SimError> {
+    turning_circle_from(v, sim, s, None)
+}
+
+/// [`turning_circle_once`], branching from `prefix` (a straight approach no longer than
+/// `s.approach_s`) when there is one.
+fn turning_circle_from<V: Vehicle>(
+    v: &V,
+    sim: &SimSettings,
+    s: &TurnSettings,
+    prefix: Option<&Run<'_, V>>,
+) -> Result<(TurnMetrics, Trajectory), SimError> {
     let approach = s.approach_s;
     let w = period_samples(v, sim);
     let half_pi = std::f64::consts::FRAC_PI_2;
     let needed = 2.0 * std::f64::consts::PI + half_pi;
     let mut duration = s.duration_s;
     let (traj, i_exec, dpsi, sign) = loop {
-        let traj = simulate(v, sim, duration, |t, _, _| Input {
+        let mut control = |t: f64, _: &Eta, _: &Nu| Input {
             throttle: 1.0,
             steer: if t < approach { 0.0 } else { s.steer },
             servo_rad: None,
             switch: None,
-        })?;
+        };
+        let traj = match prefix {
+            Some(p) => p.branch(duration, &mut control)?,
+            None => simulate(v, sim, duration, control)?,
+        };
         let i_exec = traj.t_s.partition_point(|&x| x < approach);
         let dpsi = heading_change(&traj, w, i_exec);
         let last = dpsi.last().copied().unwrap_or(0.0);

@@ -2,10 +2,11 @@
 
 use super::metrics::define_metrics;
 use super::phases::{execute_delays_s, mean_by, over_phases, range_by};
-use super::{approach_drift_deg, heading_change, period_samples, too_short};
+use super::{approach_drift_deg, heading_change, period_samples, straight_approach, too_short};
 use crate::error::SimError;
+use crate::math::{Eta, Nu};
 use crate::model::vehicle::{Input, Vehicle};
-use crate::sim::{simulate, SimSettings, Trajectory};
+use crate::sim::{simulate, Run, SimSettings, Trajectory};
 use serde::{Deserialize, Serialize};
 
 /// Zig-zag settings (`[maneuvers.zigzag]`): the straight approach, the heading change that
@@ -94,8 +95,20 @@ pub fn zigzag<V: Vehicle>(
     phases: usize,
 ) -> Result<(ZigzagMetrics, Trajectory), SimError> {
     let delays = execute_delays_s(v, phases);
+    // The straight approach up to the first execute is common to every phase: simulated
+    // once, each phase branches from it (the same trajectories to the bit).
+    let prefix = if delays.len() > 1 {
+        Some(straight_approach(
+            v,
+            sim,
+            "maneuvers.zigzag.approach_s",
+            s.approach_s,
+        )?)
+    } else {
+        None
+    };
     let (runs, traj) = over_phases(&delays, |d| {
-        zigzag_once(
+        zigzag_from(
             v,
             sim,
             &ZigzagSettings {
@@ -103,6 +116,7 @@ pub fn zigzag<V: Vehicle>(
                 duration_s: s.duration_s + d,
                 ..*s
             },
+            prefix.as_ref(),
         )
     })?;
     let (first_min, first_max) = range_by(&runs, |m| m.first_overshoot_deg);
@@ -140,6 +154,17 @@ pub fn zigzag_once<V: Vehicle>(
     sim: &SimSettings,
     s: &ZigzagSettings,
 ) -> Result<(ZigzagMetrics, Trajectory), SimError> {
+    zigzag_from(v, sim, s, None)
+}
+
+/// [`zigzag_once`], branching from `prefix` (a straight approach no longer than
+/// `s.approach_s`) when there is one.
+fn zigzag_from<V: Vehicle>(
+    v: &V,
+    sim: &SimSettings,
+    s: &ZigzagSettings,
+    prefix: Option<&Run<'_, V>>,
+) -> Result<(ZigzagMetrics, Trajectory), SimError> {
     let approach = s.approach_s;
     let psi_s = s.heading_deg.to_radians();
     let w = period_samples(v, sim);
@@ -156,7 +181,7 @@ pub fn zigzag_once<V: Vehicle>(
     let mut steer = s.steer;
     let mut executes: Vec<f64> = Vec::with_capacity(16);
     let h = sim.dt_vehicle_s;
-    let traj = simulate(v, sim, s.duration_s, |t, eta, nu| {
+    let mut control = |t: f64, eta: &Eta, nu: &Nu| {
         sum += eta[5] - ring[head];
         sum_r += nu[5] - ring_r[head];
         ring[head] = eta[5];
@@ -205,7 +230,11 @@ pub fn zigzag_once<V: Vehicle>(
             servo_rad: None,
             switch: None,
         }
-    })?;
+    };
+    let traj = match prefix {
+        Some(p) => p.branch(s.duration_s, &mut control)?,
+        None => simulate(v, sim, s.duration_s, control)?,
+    };
     if executes.len() < 3 {
         return Err(too_short(
             "maneuvers.zigzag.duration_s",

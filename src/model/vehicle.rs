@@ -109,7 +109,7 @@ pub struct Channels {
 /// A vehicle the multirate loop can integrate: a hull plus a propulsor with its own fast state.
 pub trait Vehicle: Sync {
     /// Actuator state of the fast loop.
-    type Fast: Copy + Default;
+    type Fast: Copy + Default + Send + Sync;
     /// The built hull whose 6-DOF equation of motion the slow loop integrates.
     fn hull(&self) -> &Hull;
     /// One fast sub-step from time `t_s`, with ν held.

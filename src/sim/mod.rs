@@ -157,6 +157,16 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    fn reserve(&mut self, n: usize) {
+        self.t_s.reserve(n);
+        self.eta.reserve(n);
+        self.nu.reserve(n);
+        self.tau.reserve(n);
+        self.power_w.reserve(n);
+        self.channels.reserve(n);
+        self.input.reserve(n);
+    }
+
     fn with_capacity(n: usize) -> Self {
         Self {
             t_s: Vec::with_capacity(n),
@@ -252,63 +262,187 @@ pub fn simulate<V: Vehicle>(
     t_end_s: f64,
     mut control: impl FnMut(f64, &Eta, &Nu) -> Input,
 ) -> Result<Trajectory, SimError> {
-    let substeps = settings.substeps()?;
     settings.check_run("run length (s)", t_end_s)?;
-    let h = settings.dt_vehicle_s;
-    let hf = h / substeps as f64;
-    let steps = (t_end_s / h).round() as usize;
-    let mut traj = Trajectory::with_capacity(steps + 1);
-    let mut x = SVector::<f64, 12>::zeros();
-    let mut fast = V::Fast::default();
-    let hull = vehicle.hull();
+    let mut run = Run::start(vehicle, settings, t_end_s, &mut control)?;
+    run.advance(t_end_s, &mut control)?;
+    Ok(run.traj)
+}
 
-    let mut input = control(0.0, &Eta::zeros(), &Nu::zeros());
-    traj.t_s.push(0.0);
-    traj.eta.push(Eta::zeros());
-    traj.nu.push(Nu::zeros());
-    traj.tau.push(Tau::zeros());
-    traj.power_w.push(0.0);
-    traj.channels.push(vehicle.channels(&fast, &input, 0.0));
-    traj.input.push(input);
+/// A simulation that can be stopped, copied and continued: [`simulate`] in pieces. Running
+/// it to t₁ and then on to t₂ gives the trajectory of one run to t₂, to the bit (the same
+/// steps in the same order). The phase-averaged manoeuvres simulate their common straight
+/// approach once and branch each execute phase from a copy ([`Run::branch`]).
+pub struct Run<'v, V: Vehicle> {
+    vehicle: &'v V,
+    settings: SimSettings,
+    substeps: usize,
+    x: SVector<f64, 12>,
+    fast: V::Fast,
+    nu_prev: Nu,
+    /// Vehicle steps done.
+    k: usize,
+    traj: Trajectory,
+    /// What `control` answered, in order: at t = 0 for the first record, then at the start of
+    /// every step done.
+    demands: Vec<Input>,
+}
 
-    let mut nu_prev = Nu::zeros();
-    for k in 0..steps {
-        let t = k as f64 * h;
-        if k % 64 == 63 {
-            if let Some(limit_s) = settings.deadline.and_then(|d| d.passed()) {
-                return Err(SimError::TimeLimit { t_s: t, limit_s });
-            }
+impl<V: Vehicle> Clone for Run<'_, V> {
+    fn clone(&self) -> Self {
+        Self {
+            vehicle: self.vehicle,
+            settings: self.settings,
+            substeps: self.substeps,
+            x: self.x,
+            fast: self.fast,
+            nu_prev: self.nu_prev,
+            k: self.k,
+            traj: self.traj.clone(),
+            demands: self.demands.clone(),
         }
-        let eta: Eta = x.fixed_rows::<6>(0).into_owned();
-        let nu: Nu = x.fixed_rows::<6>(6).into_owned();
-        input = vehicle.autopilot(&mut fast, control(t, &eta, &nu), &eta, &nu, h);
-
-        // The fast loop sees ν extrapolated linearly from the last two vehicle steps,
-        // evaluated at each sub-step's midpoint: second order in the vehicle step, where a
-        // plain hold is first order (the tail-beat recoil in v and r makes that error large).
-        let slope = (nu - nu_prev) / h;
-        nu_prev = nu;
-        let avg = vehicle.fast_loop(&mut fast, &input, t, &nu, &slope, hf, substeps);
-
-        x = rk4_step(&x, h, |s| {
-            let nu: Nu = s.fixed_rows::<6>(6).into_owned();
-            state_rate(hull, s, &vehicle.tau(&nu, &avg))
-        });
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            return Err(SimError::NonFinite {
-                t_s: t + h,
-                channel: STATE_NAMES[i],
-                value: x[i],
-            });
-        }
-        let t1 = t + h;
-        traj.t_s.push(t1);
-        traj.eta.push(x.fixed_rows::<6>(0).into_owned());
-        traj.nu.push(x.fixed_rows::<6>(6).into_owned());
-        traj.tau.push(avg.tau);
-        traj.power_w.push(avg.power_w);
-        traj.channels.push(vehicle.channels(&fast, &input, t1));
-        traj.input.push(input);
     }
-    Ok(traj)
+}
+
+impl<'v, V: Vehicle> Run<'v, V> {
+    /// A run at rest at the origin with its first record (asking `control` for the demand at
+    /// t = 0), with room for `capacity_s` of records.
+    ///
+    /// # Errors
+    /// A settings error if the steps are invalid.
+    pub fn start(
+        vehicle: &'v V,
+        settings: &SimSettings,
+        capacity_s: f64,
+        control: &mut impl FnMut(f64, &Eta, &Nu) -> Input,
+    ) -> Result<Self, SimError> {
+        let substeps = settings.substeps()?;
+        let steps = (capacity_s.max(0.0) / settings.dt_vehicle_s).round() as usize;
+        let mut traj = Trajectory::with_capacity(steps + 1);
+        let fast = V::Fast::default();
+        let input = control(0.0, &Eta::zeros(), &Nu::zeros());
+        traj.t_s.push(0.0);
+        traj.eta.push(Eta::zeros());
+        traj.nu.push(Nu::zeros());
+        traj.tau.push(Tau::zeros());
+        traj.power_w.push(0.0);
+        traj.channels.push(vehicle.channels(&fast, &input, 0.0));
+        traj.input.push(input);
+        Ok(Self {
+            vehicle,
+            settings: *settings,
+            substeps,
+            x: SVector::<f64, 12>::zeros(),
+            fast,
+            nu_prev: Nu::zeros(),
+            k: 0,
+            traj,
+            demands: vec![input],
+        })
+    }
+
+    /// The trajectory so far.
+    #[must_use]
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.traj
+    }
+
+    /// Continues the run to `t_end_s` (the vehicle steps up to round(t_end / h)).
+    ///
+    /// # Errors
+    /// As [`simulate`].
+    pub fn advance(
+        &mut self,
+        t_end_s: f64,
+        control: &mut impl FnMut(f64, &Eta, &Nu) -> Input,
+    ) -> Result<(), SimError> {
+        let (vehicle, settings, substeps) = (self.vehicle, self.settings, self.substeps);
+        let h = settings.dt_vehicle_s;
+        let hf = h / substeps as f64;
+        let steps = (t_end_s / h).round() as usize;
+        let hull = vehicle.hull();
+        let traj = &mut self.traj;
+        traj.reserve(steps.saturating_sub(self.k));
+        let (mut x, mut fast, mut nu_prev) = (self.x, self.fast, self.nu_prev);
+        let mut out = Ok(());
+        for k in self.k..steps {
+            let t = k as f64 * h;
+            if k % 64 == 63 {
+                if let Some(limit_s) = settings.deadline.and_then(|d| d.passed()) {
+                    out = Err(SimError::TimeLimit { t_s: t, limit_s });
+                    break;
+                }
+            }
+            let eta: Eta = x.fixed_rows::<6>(0).into_owned();
+            let nu: Nu = x.fixed_rows::<6>(6).into_owned();
+            let demand = control(t, &eta, &nu);
+            self.demands.push(demand);
+            let input = vehicle.autopilot(&mut fast, demand, &eta, &nu, h);
+
+            // The fast loop sees ν extrapolated linearly from the last two vehicle steps,
+            // evaluated at each sub-step's midpoint: second order in the vehicle step, where a
+            // plain hold is first order (the tail-beat recoil in v and r makes that error large).
+            let slope = (nu - nu_prev) / h;
+            nu_prev = nu;
+            let avg = vehicle.fast_loop(&mut fast, &input, t, &nu, &slope, hf, substeps);
+
+            x = rk4_step(&x, h, |s| {
+                let nu: Nu = s.fixed_rows::<6>(6).into_owned();
+                state_rate(hull, s, &vehicle.tau(&nu, &avg))
+            });
+            if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+                out = Err(SimError::NonFinite {
+                    t_s: t + h,
+                    channel: STATE_NAMES[i],
+                    value: x[i],
+                });
+                break;
+            }
+            let t1 = t + h;
+            traj.t_s.push(t1);
+            traj.eta.push(x.fixed_rows::<6>(0).into_owned());
+            traj.nu.push(x.fixed_rows::<6>(6).into_owned());
+            traj.tau.push(avg.tau);
+            traj.power_w.push(avg.power_w);
+            traj.channels.push(vehicle.channels(&fast, &input, t1));
+            traj.input.push(input);
+            self.k = k + 1;
+        }
+        (self.x, self.fast, self.nu_prev) = (x, fast, nu_prev);
+        out
+    }
+
+    /// A copy of this run continued to `t_end_s` under `control`, whose state (a manoeuvre's
+    /// filters, its execute times) is first brought to where it would stand by replaying
+    /// the recorded t, η, ν of the steps done: the trajectory of `simulate(…, t_end_s,
+    /// control)`, to the bit, without simulating the common part again.
+    ///
+    /// # Errors
+    /// As [`simulate`].
+    ///
+    /// # Panics
+    /// If `control` does not answer the steps done with the demands this run had: a
+    /// manoeuvre may only branch from a run whose steps its own control would have taken.
+    pub fn branch(
+        &self,
+        t_end_s: f64,
+        control: &mut impl FnMut(f64, &Eta, &Nu) -> Input,
+    ) -> Result<Trajectory, SimError> {
+        self.settings.check_run("run length (s)", t_end_s)?;
+        let h = self.settings.dt_vehicle_s;
+        for (i, d) in self.demands.iter().enumerate() {
+            let got = if i == 0 {
+                control(0.0, &Eta::zeros(), &Nu::zeros())
+            } else {
+                let k = i - 1;
+                control(k as f64 * h, &self.traj.eta[k], &self.traj.nu[k])
+            };
+            assert!(
+                got == *d,
+                "a branch's control differs from the common run at step {i}"
+            );
+        }
+        let mut run = self.clone();
+        run.advance(t_end_s, control)?;
+        Ok(run.traj)
+    }
 }
