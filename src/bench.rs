@@ -218,10 +218,66 @@ pub struct Throughput {
     pub evaluated_s: f64,
     /// Time to build one design's vehicle from the spec and the design, mean (s).
     pub build_s: f64,
-    /// Every whole study run in the order run: (threads, wall time of its evaluations,
-    /// evaluations per second, wall time of the whole run with its set-up, baseline and
-    /// summaries).
-    pub runs: Vec<(usize, f64, f64, f64)>,
+    /// (through the evaluator − bare) / bare of each batch of ten designs, in order (–).
+    pub batch_overheads: Vec<f64>,
+    /// The evaluator's overhead from the evaluated batches alone (–): their wall time beyond
+    /// the simulations inside them (the time inside the problem less the vehicles' building),
+    /// over those simulations. Free of the noise of timing the simulations twice.
+    pub direct_overhead: f64,
+    /// Every whole study run, in the order run.
+    pub runs: Vec<StudyRun>,
+}
+
+/// One whole study run of [`throughput`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StudyRun {
+    /// Threads of the evaluator.
+    pub threads: usize,
+    /// Wall time of the evaluations (s).
+    pub evaluation_wall_s: f64,
+    /// Evaluations per second of evaluation wall time.
+    pub rate: f64,
+    /// Wall time of the whole run with its set-up, baseline and summaries (s).
+    pub wall_s: f64,
+    /// CPU time the process got over the run (user + system, from `/proc/self/stat`), over
+    /// threads × the whole run's wall time (–): below 1 by the evaluator's own idle time, or
+    /// because other processes took the cores. NaN where the proc file system is not there.
+    pub cpu_fraction: f64,
+    /// Cores that other processes (and the hypervisor's steal time) used on average over the
+    /// run (from `/proc/stat` less this process): above 0 the machine was not quiet and the
+    /// run's rate is not this program's. NaN where the proc file system is not there.
+    pub other_cores: f64,
+}
+
+/// Busy CPU time of the whole machine so far, every core (s): user, nice, system, irq,
+/// softirq and steal of the first line of `/proc/stat` (ticks of 1/100 s); `None` elsewhere.
+fn machine_busy_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let f: Vec<f64> = stat
+        .lines()
+        .next()?
+        .split_whitespace()
+        .skip(1)
+        .map(|x| x.parse().unwrap_or(0.0))
+        .collect();
+    // user nice system idle iowait irq softirq steal
+    let busy = [0, 1, 2, 5, 6, 7]
+        .iter()
+        .filter_map(|&i| f.get(i))
+        .sum::<f64>();
+    Some(busy / 100.0)
+}
+
+/// CPU time of this process so far, user + system (s), from `/proc/self/stat` (fields 14
+/// and 15, in the kernel's user-visible ticks of 1/100 s on Linux); `None` elsewhere.
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = f.get(11)?.parse().ok()?;
+    let stime: f64 = f.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
 }
 
 impl Throughput {
@@ -231,8 +287,8 @@ impl Throughput {
         let mut r: Vec<f64> = self
             .runs
             .iter()
-            .filter(|r| r.0 == threads)
-            .map(|r| r.2)
+            .filter(|r| r.threads == threads)
+            .map(|r| r.rate)
             .collect();
         median(&mut r)
     }
@@ -244,11 +300,13 @@ impl Throughput {
         self.rate(2) / self.rate(1) / 2.0
     }
 
-    /// Evaluator overhead beyond the simulation: (through the evaluator − bare) / bare, on
-    /// the same designs, one thread.
+    /// Evaluator overhead beyond the simulation: the median over the batches of ten of
+    /// (through the evaluator − bare) / bare, on the same designs, one thread (the median,
+    /// because a disturbance of the machine during one batch's half swings that batch's
+    /// ratio by several per cent either way).
     #[must_use]
     pub fn overhead(&self) -> f64 {
-        (self.evaluated_s - self.bare_s) / self.bare_s
+        median(&mut self.batch_overheads.clone())
     }
 }
 
@@ -283,7 +341,9 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
         let _ = study.vehicle(p).map(|c| c.run(Maneuver::Turn));
     }
     let (mut bare_total, mut evaluated_total, mut build_total) = (0.0, 0.0, 0.0);
+    let mut batch_overheads = Vec::new();
     for (i, batch) in pts.chunks(10).enumerate() {
+        let (bare0, evaluated0) = (bare_total, evaluated_total);
         let t = Instant::now();
         let cfgs = batch
             .iter()
@@ -311,9 +371,15 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
             evaluated()?;
             bare();
         }
+        batch_overheads.push((evaluated_total - evaluated0) / (bare_total - bare0) - 1.0);
     }
     let n = pts.len().max(1) as f64;
     let (bare_s, evaluated_s, build_s) = (bare_total / n, evaluated_total / n, build_total / n);
+    // The same overhead without a second timing of the simulations: the evaluator's time
+    // beyond what its evaluations spent inside the problem (`busy_s`), plus the building of
+    // the vehicles that the problem does inside it, over the rest (the simulations).
+    let simulations_s = ev.busy_s - build_total;
+    let direct_overhead = (evaluated_total - simulations_s) / simulations_s;
     let mut runs = Vec::new();
     for (k, threads) in [1, 2, 2, 1, 1, 2].into_iter().enumerate() {
         let opts = RunOptions {
@@ -327,15 +393,23 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
             &study.input_files(),
         )
         .map_err(|e| e.to_string())?;
+        let (cpu0, machine0) = (process_cpu_s(), machine_busy_s());
         let res = run(&study, &opts, &mut out, &NoProgress).map_err(|e| e.to_string())?;
+        let cpu_s = process_cpu_s().zip(cpu0).map_or(f64::NAN, |(b, a)| b - a);
+        let machine_s = machine_busy_s()
+            .zip(machine0)
+            .map_or(f64::NAN, |(b, a)| b - a);
         out.finish().map_err(|e| e.to_string())?;
         let n = res.counts.evaluated;
-        runs.push((
+        let lanes = threads as f64;
+        runs.push(StudyRun {
             threads,
-            res.evaluation_wall_s,
-            n as f64 / res.evaluation_wall_s,
-            res.wall_s,
-        ));
+            evaluation_wall_s: res.evaluation_wall_s,
+            rate: n as f64 / res.evaluation_wall_s,
+            wall_s: res.wall_s,
+            cpu_fraction: cpu_s / (lanes * res.wall_s),
+            other_cores: ((machine_s - cpu_s) / res.wall_s).max(0.0),
+        });
     }
     let _ = std::fs::remove_dir_all(&dir);
     Ok(Throughput {
@@ -343,6 +417,8 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
         bare_s,
         evaluated_s,
         build_s,
+        batch_overheads,
+        direct_overhead,
         runs,
     })
 }

@@ -31,15 +31,40 @@ pub fn bench(repeat: usize) -> anyhow::Result<()> {
         "\nStudy throughput: {} turning circles (150 s, tendon vehicle), Latin hypercube\n",
         t.evaluations
     );
-    for (threads, wall, eps, whole) in &t.runs {
+    for r in &t.runs {
         s.push_str(&format!(
-            "  {threads} thread(s): {eps:8.1} evaluations/s ({wall:.2} s of evaluations, {whole:.2} s with set-up, baseline and summaries)\n"
+            "  {} thread(s): {:8.1} evaluations/s ({:.2} s of evaluations, {:.2} s with set-up, baseline and summaries; CPU time got {:.1} % of {} core(s), other processes used {:.2} cores{})\n",
+            r.threads,
+            r.rate,
+            r.evaluation_wall_s,
+            r.wall_s,
+            100.0 * r.cpu_fraction,
+            r.threads,
+            r.other_cores,
+            if r.other_cores > 0.1 {
+                ": the machine was not quiet"
+            } else {
+                ""
+            }
         ));
     }
+    let quiet = t.runs.iter().all(|r| r.other_cores <= 0.1);
+    let batches: Vec<String> = t
+        .batch_overheads
+        .iter()
+        .map(|o| format!("{:+.1}", 100.0 * o))
+        .collect();
     s.push_str(&format!(
-        "  parallel efficiency on 2 threads (median rates of the runs above): {:.1} %\n  evaluator overhead beyond the simulation, same designs side by side in batches of ten (1 thread): {:.2} %\n    ({:.3} ms per design through the evaluator, {:.3} ms bare; building a design's vehicle {:.1} µs)\n",
+        "  parallel efficiency on 2 threads (median rates of the runs above): {:.1} %{}\n  evaluator overhead beyond the simulation (1 thread): {:.2} % of the simulations inside the evaluated batches; side by side with bare runs of the same designs in batches of ten, median of the batches: {:.2} %\n    (batches: {} %; {:.3} ms per design through the evaluator, {:.3} ms bare; building a design's vehicle {:.1} µs)\n",
         100.0 * t.efficiency(),
+        if quiet {
+            ""
+        } else {
+            " (the machine was not quiet during some runs: see above)"
+        },
+        100.0 * t.direct_overhead,
         100.0 * t.overhead(),
+        batches.join(" "),
         1e3 * t.evaluated_s,
         1e3 * t.bare_s,
         1e6 * t.build_s
