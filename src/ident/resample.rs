@@ -169,7 +169,13 @@ fn unit_map(
             })
         }));
     }
-    let priors = id.residuals(theta)?.len() - map.len();
+    // Identification::residuals appends one residual per prior after the data.
+    let priors = id
+        .file
+        .parameters
+        .iter()
+        .filter(|p| p.prior_mean.is_some() && p.prior_sd.is_some())
+        .count();
     map.extend(std::iter::repeat_n(None, priors));
     let runs = id.runs.len();
     Ok(if by_runs {
