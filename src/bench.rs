@@ -391,6 +391,7 @@ pub fn throughput(evaluations: usize) -> Result<Throughput, String> {
             &dir.join(format!("out-{k}")),
             "run",
             &study.input_files(),
+            crate::outdir::Existing::Replace,
         )
         .map_err(|e| e.to_string())?;
         let (cpu0, machine0) = (process_cpu_s(), machine_busy_s());

@@ -44,6 +44,10 @@ enum Cmd {
         /// Output folder (default `reports/simulate-<vehicle>-<maneuver>/`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace a finished (or unfinished) output already in the output folder; without
+        /// it such a folder is refused (a default folder: the run goes beside it).
+        #[arg(long)]
+        replace: bool,
     },
     /// Run a study file: optimisation or design of experiments, in parallel, with a journal.
     Run {
@@ -52,6 +56,10 @@ enum Cmd {
         /// Output folder (default: the study's `out`, else `reports/<name>/`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace a finished (or unfinished) output already in the output folder; without
+        /// it such a folder is refused (a default folder: the run goes beside it).
+        #[arg(long)]
+        replace: bool,
         /// Worker threads (default: all cores).
         #[arg(long, default_value_t = 0, value_parser = args::jobs_arg, allow_hyphen_values = true)]
         jobs: usize,
@@ -79,6 +87,10 @@ enum Cmd {
         /// `reports/synth-<vehicle>/`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace a finished (or unfinished) output already in the output folder; without
+        /// it such a folder is refused (a default folder: the run goes beside it).
+        #[arg(long)]
+        replace: bool,
         /// Seed of the measurement noise; the same seed gives the same runs.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -109,6 +121,10 @@ enum Cmd {
         /// Output folder (default `reports/compare-<stems>/`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace a finished (or unfinished) output already in the output folder; without
+        /// it such a folder is refused (a default folder: the run goes beside it).
+        #[arg(long)]
+        replace: bool,
     },
     /// List every key of a vehicle (and its hull) with value, unit, tag, range, the file and
     /// line that state it, and its source.
@@ -165,10 +181,12 @@ fn run(command: Cli) -> anyhow::Result<()> {
             maneuver,
             sets,
             out,
-        } => cli::simulate::simulate(&vehicle, maneuver, &sets, out, strict),
+            replace,
+        } => cli::simulate::simulate(&vehicle, maneuver, &sets, out, strict, replace),
         Cmd::Run {
             study,
             out,
+            replace,
             jobs,
             resume,
             budget,
@@ -178,6 +196,7 @@ fn run(command: Cli) -> anyhow::Result<()> {
             let args = RunArgs {
                 jobs,
                 resume,
+                replace,
                 budget,
                 drop_invalid,
                 strict,
@@ -189,6 +208,7 @@ fn run(command: Cli) -> anyhow::Result<()> {
             vehicle,
             sets,
             out,
+            replace,
             seed,
             noise,
         } => cli::synth::synth(cli::synth::SynthArgs {
@@ -198,6 +218,7 @@ fn run(command: Cli) -> anyhow::Result<()> {
             seed,
             noise,
             strict,
+            replace,
         }),
         Cmd::Compare {
             vehicles,
@@ -206,6 +227,7 @@ fn run(command: Cli) -> anyhow::Result<()> {
             seed_reference,
             sets,
             out,
+            replace,
         } => cli::compare::compare(
             &vehicles,
             cli::compare::CompareArgs {
@@ -215,6 +237,7 @@ fn run(command: Cli) -> anyhow::Result<()> {
                 sets,
                 out,
                 strict,
+                replace,
             },
         ),
         Cmd::Keys {

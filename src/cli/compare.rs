@@ -1,7 +1,7 @@
 //! `robosalmon compare A.toml B.toml …`, and the comparison runs it shares with `robosalmon
 //! run` on a comparison file: simulate, write the tables and the report, print the metrics.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use robosalmon::maneuver::Maneuver;
 use robosalmon::outdir::vehicle_inputs;
@@ -21,6 +21,8 @@ pub struct CompareArgs {
     pub sets: Vec<String>,
     /// The output folder (default `reports/compare-<stems>/`).
     pub out: Option<PathBuf>,
+    /// Whether a finished output in the folder may be replaced.
+    pub replace: bool,
     /// Whether a value outside its stated range is an error.
     pub strict: bool,
 }
@@ -34,7 +36,9 @@ pub fn compare(vehicles: &[String], args: CompareArgs) -> anyhow::Result<()> {
         sets,
         out,
         strict,
+        replace,
     } = args;
+    let existing = super::existing(false, replace)?;
     if vehicles.len() < 2 {
         anyhow::bail!(
             "compare needs two or more vehicles, got {}: `robosalmon compare A.toml B.toml …` (use `simulate` for one)",
@@ -63,7 +67,7 @@ pub fn compare(vehicles: &[String], args: CompareArgs) -> anyhow::Result<()> {
         entries.push(Entry::new(l, cfg));
     }
     let stems: Vec<String> = vehicles.iter().map(|v| default_label(v)).collect();
-    let dir = out.unwrap_or_else(|| PathBuf::from(format!("reports/compare-{}", stems.join("-"))));
+    let default = PathBuf::from(format!("reports/compare-{}", stems.join("-")));
     let setup = Setup {
         name: format!("compare {}", stems.join(", ")),
         description: String::new(),
@@ -74,7 +78,7 @@ pub fn compare(vehicles: &[String], args: CompareArgs) -> anyhow::Result<()> {
         },
         seed_reference,
     };
-    comparison(&dir, &setup, &entries, &[], None)
+    comparison(out, default, existing, &setup, &entries, &[], None)
 }
 
 /// Progress of the samples on a terminal (stderr); nothing when stderr is not a terminal.
@@ -92,11 +96,13 @@ impl uncertain::SampleProgress for SampleBar {
     }
 }
 
-/// Runs a comparison into the output folder `dir` (besides the vehicles' files, `inputs` are
+/// Runs a comparison into the output folder `given`, else `default` (besides the vehicles' files, `inputs` are
 /// files the folder must not hold) and prints its metrics and failed runs; with a `plan`, also
 /// its samples of the uncertain parameters, on that many threads (0: all cores).
 pub fn comparison(
-    dir: &Path,
+    given: Option<PathBuf>,
+    default: PathBuf,
+    existing: robosalmon::outdir::Existing,
     setup: &Setup,
     entries: &[Entry],
     inputs: &[PathBuf],
@@ -107,7 +113,8 @@ pub fn comparison(
     for e in entries {
         inputs.extend(vehicle_inputs(&e.cfg));
     }
-    let mut output = claim(dir, "compare", &inputs)?;
+    let mut output = claim(given, default, "compare", &inputs, existing)?;
+    let dir = output.dir().to_path_buf();
     let staging = output.staging()?;
     let mut sim = comparison::simulate(setup, entries)?;
     comparison::write_tables(&staging, &mut sim)?;

@@ -13,7 +13,7 @@ use super::{claim, out_of_range};
 pub fn identify(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Result<()> {
     let id = robosalmon::ident::Identification::load_with(path, args.drop_invalid)?;
     out_of_range(args.strict, &id.baseline.warnings)?;
-    let out = out.unwrap_or_else(|| PathBuf::from(id.file.out.clone().unwrap_or_default()));
+    let default = PathBuf::from(id.file.out.clone().unwrap_or_default());
     #[cfg(feature = "mpi")]
     let farm = match args.cluster {
         Some(c) if !c.is_coordinator() => {
@@ -28,7 +28,9 @@ pub fn identify(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Re
     let farm_ref = farm.as_ref().map(|f| f as &dyn robosalmon::eval::Farm);
     #[cfg(not(feature = "mpi"))]
     let farm_ref = None;
-    let mut output = claim(&out, "identify", &id.input_files())?;
+    let existing = super::existing(false, args.replace)?;
+    let mut output = claim(out, default, "identify", &id.input_files(), existing)?;
+    let out = output.dir().to_path_buf();
     let fit = robosalmon::ident::fit_with(&id, farm_ref)
         .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     #[cfg(feature = "mpi")]

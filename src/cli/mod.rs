@@ -12,9 +12,9 @@ pub mod run;
 pub mod simulate;
 pub mod synth;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use robosalmon::outdir::Output;
+use robosalmon::outdir::{held, Existing, Output};
 
 #[cfg(feature = "mpi")]
 pub use robosalmon::eval::mpi::Cluster;
@@ -58,10 +58,36 @@ pub const EXIT_INFEASIBLE: u8 = 3;
 /// Exit code: the study finished, but every evaluation failed.
 pub const EXIT_ALL_FAILED: u8 = 4;
 
-/// Claims an output folder (see `robosalmon::outdir`) and tells the user when a stale lock
-/// was taken over.
-pub fn claim(dir: &Path, command: &str, inputs: &[PathBuf]) -> anyhow::Result<Output> {
-    let out = Output::claim(dir, command, inputs)?;
+/// How a writing command treats an output already in its folder: `--resume`, `--replace` or
+/// (neither) refuse it.
+pub fn existing(resume: bool, replace: bool) -> anyhow::Result<Existing> {
+    match (resume, replace) {
+        (true, true) => anyhow::bail!(
+            "--resume and --replace contradict each other: --resume continues the output in the folder, --replace starts again"
+        ),
+        (true, false) => Ok(Existing::Resume),
+        (false, true) => Ok(Existing::Replace),
+        (false, false) => Ok(Existing::Refuse),
+    }
+}
+
+/// Claims the output folder (see `robosalmon::outdir`): `given` (`--out`), else `default`.
+/// Without `--replace` or `--resume`, a default folder that holds an output is left alone and
+/// the run goes beside it (`<default>-2`, `-3`, …, with a note saying so); a given one is
+/// refused in one line. Tells the user when a stale lock was taken over.
+pub fn claim(
+    given: Option<PathBuf>,
+    default: PathBuf,
+    command: &str,
+    inputs: &[PathBuf],
+    existing: Existing,
+) -> anyhow::Result<Output> {
+    let dir = match given {
+        Some(d) => d,
+        None if existing == Existing::Refuse => beside(default)?,
+        None => default,
+    };
+    let out = Output::claim(&dir, command, inputs, existing)?;
     if let Some(note) = out.took_over() {
         eprintln!(
             "{}",
@@ -69,6 +95,41 @@ pub fn claim(dir: &Path, command: &str, inputs: &[PathBuf]) -> anyhow::Result<Ou
         );
     }
     Ok(out)
+}
+
+/// `base`, or when it holds an output, the first `base-N` that does not exist yet.
+fn beside(base: PathBuf) -> anyhow::Result<PathBuf> {
+    let Some(h) = held(&base)? else {
+        return Ok(base);
+    };
+    let name = base
+        .as_os_str()
+        .to_string_lossy()
+        .trim_end_matches('/')
+        .to_string();
+    let free = (2..10_000)
+        .map(|n| PathBuf::from(format!("{name}-{n}")))
+        .find(|p| std::fs::symlink_metadata(p).is_err())
+        .ok_or_else(|| {
+            anyhow::anyhow!("{name}: no free name beside it (tried -2 … -9999): pick --out")
+        })?;
+    let what = if h.complete {
+        format!("the finished output of `{}`", h.command)
+    } else {
+        format!(
+            "an unfinished output of `{}` (--resume continues it)",
+            h.command
+        )
+    };
+    eprintln!(
+        "{}",
+        robosalmon::error::one_line(&format!(
+            "note: {} holds {what}; this run writes {} instead (--replace replaces it, --out picks a folder)",
+            base.display(),
+            free.display()
+        ))
+    );
+    Ok(free)
 }
 
 /// Values outside their stated ranges: one warning line each on stderr, or under `--strict`

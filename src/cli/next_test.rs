@@ -11,10 +11,15 @@ use super::claim;
 
 /// Runs the study at `path` into `out` (default: the file's `out`, else `reports/<name>`) on
 /// `jobs` threads (0: all cores; the result does not depend on it).
-pub fn next_test(path: &Path, out: Option<PathBuf>, jobs: usize) -> anyhow::Result<()> {
+pub fn next_test(
+    path: &Path,
+    out: Option<PathBuf>,
+    jobs: usize,
+    existing: robosalmon::outdir::Existing,
+) -> anyhow::Result<()> {
     let nt = NextTest::load(path)?;
-    let out = out.unwrap_or_else(|| nt.out());
-    let mut output = claim(&out, "next_test", &nt.input_files())?;
+    let mut output = claim(out, nt.out(), "next_test", &nt.input_files(), existing)?;
+    let out = output.dir().to_path_buf();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
     let (pred, chk) = pool.install(|| -> anyhow::Result<_> {
         let pred = predict(&nt).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;

@@ -21,6 +21,8 @@ pub struct RunArgs<'c> {
     pub jobs: usize,
     /// Whether to continue from the output folder's journal.
     pub resume: bool,
+    /// Whether a finished or interrupted output in the folder may be replaced.
+    pub replace: bool,
     /// An evaluation budget that replaces the study's.
     pub budget: Option<usize>,
     /// Identification: whether invalid data rows are dropped instead of failing.
@@ -86,7 +88,7 @@ pub fn run(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Result<
             if args.cluster.is_some_and(|c| !is_coordinator(c)) {
                 return Ok(());
             }
-            super::next_test::next_test(path, out, args.jobs)
+            super::next_test::next_test(path, out, args.jobs, super::existing(false, args.replace)?)
         }
         JobKind::Suite => suite(&Suite::parse(path, &job.text, out)?, args),
         JobKind::Comparison => {
@@ -103,7 +105,9 @@ pub fn run(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Result<
                 out_of_range(args.strict, &e.cfg.warnings)?;
             }
             super::compare::comparison(
-                &out.unwrap_or(loaded.out),
+                out,
+                loaded.out,
+                super::existing(false, args.replace)?,
                 &loaded.setup,
                 &loaded.entries,
                 &[path.to_path_buf()],
@@ -116,9 +120,24 @@ pub fn run(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Result<
 
 /// Runs a suite's studies one after the other, after checking that every one loads.
 fn suite(suite: &Suite, args: &RunArgs) -> anyhow::Result<()> {
-    // Check every member first, so a bad one stops the suite before anything runs.
+    // Check every member first, so a bad one stops the suite before anything runs, and
+    // refuse before any member runs when one of them would replace a result.
     for s in &suite.studies {
         Study::load_with_budget(s, args.budget)?;
+    }
+    if !args.replace {
+        for s in &suite.studies {
+            let dir = suite.member_out(s);
+            if let Some(h) = robosalmon::outdir::held(&dir)? {
+                anyhow::bail!(
+                    "{}: holds {} output of `{}` (suite member {}); nothing was changed: pass --replace to replace the suite's outputs, or pick another --out",
+                    dir.display(),
+                    if h.complete { "the finished" } else { "an unfinished" },
+                    h.command,
+                    s.display()
+                );
+            }
+        }
     }
     // A member that finished without a feasible design (or whose evaluations all failed) does
     // not stop the others; the suite exits with the first such verdict. The index of the
@@ -184,21 +203,21 @@ fn run_study(path: &Path, out: Option<PathBuf>, args: &RunArgs) -> anyhow::Resul
         Some(c) => Some(c.farm()?),
         None => None,
     };
-    let out = out.unwrap_or_else(|| {
-        PathBuf::from(
-            study
-                .file
-                .out
-                .clone()
-                .unwrap_or_else(|| format!("reports/{}", study.file.name)),
-        )
-    });
+    let default = PathBuf::from(
+        study
+            .file
+            .out
+            .clone()
+            .unwrap_or_else(|| format!("reports/{}", study.file.name)),
+    );
     let bar =
         indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::stderr());
     bar.set_style(indicatif::ProgressStyle::with_template(
         "{spinner} {pos}/{len} evaluations [{elapsed_precise} < {eta}] {per_sec} {msg}",
     )?);
-    let mut output = claim(&out, "run", &study.input_files())?;
+    let existing = super::existing(resume, args.replace)?;
+    let mut output = claim(out, default, "run", &study.input_files(), existing)?;
+    let out = output.dir().to_path_buf();
     let opts = RunOptions {
         threads: jobs,
         resume,

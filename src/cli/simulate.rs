@@ -12,24 +12,26 @@ use robosalmon::study::comparison::default_label;
 use super::{claim, out_of_range};
 
 /// Simulates `maneuver` of `vehicle` (with the overrides `sets`) into `out`, by default
-/// `reports/simulate-<vehicle>-<maneuver>/`, and prints the metrics.
+/// `reports/simulate-<vehicle>-<maneuver>/` (or beside it, see [`claim`]), and prints the
+/// metrics; a finished output in `out` is replaced only with `replace`.
 pub fn simulate(
     vehicle: &str,
     maneuver: Maneuver,
     sets: &[String],
     out: Option<PathBuf>,
     strict: bool,
+    replace: bool,
 ) -> anyhow::Result<()> {
+    let existing = super::existing(false, replace)?;
     let cfg = VehicleConfig::load(vehicle, sets)?;
     out_of_range(strict, &cfg.warnings)?;
-    let dir = out.unwrap_or_else(|| {
-        PathBuf::from(format!(
-            "reports/simulate-{}-{}",
-            default_label(vehicle),
-            maneuver.name()
-        ))
-    });
-    let mut output = claim(&dir, "simulate", &vehicle_inputs(&cfg))?;
+    let default = PathBuf::from(format!(
+        "reports/simulate-{}-{}",
+        default_label(vehicle),
+        maneuver.name()
+    ));
+    let mut output = claim(out, default, "simulate", &vehicle_inputs(&cfg), existing)?;
+    let dir = output.dir().to_path_buf();
     let (metrics, traj) = cfg
         .run(maneuver)
         .map_err(|e| anyhow::anyhow!("{}: {e}", cfg.path.display()))?;

@@ -23,6 +23,8 @@ pub struct SynthArgs<'a> {
     pub noise: f64,
     /// Whether a value outside its stated range is an error.
     pub strict: bool,
+    /// Whether a finished output in the folder may be replaced.
+    pub replace: bool,
 }
 
 /// Writes `surge_runs.csv`, `turn_run.csv` and `truth.toml` (the true vehicle) into `out`,
@@ -35,14 +37,13 @@ pub fn synth(args: SynthArgs<'_>) -> anyhow::Result<()> {
         seed,
         noise,
         strict,
+        replace,
     } = args;
-    let out = out.unwrap_or_else(|| {
-        PathBuf::from(format!(
-            "reports/synth-{}",
-            robosalmon::study::comparison::default_label(vehicle)
-        ))
-    });
-    let out = out.as_path();
+    let existing = super::existing(false, replace)?;
+    let default = PathBuf::from(format!(
+        "reports/synth-{}",
+        robosalmon::study::comparison::default_label(vehicle)
+    ));
     let truth = VehicleConfig::load(vehicle, sets)?;
     out_of_range(strict, &truth.warnings)?;
     let plan = match truth.kind() {
@@ -53,7 +54,8 @@ pub fn synth(args: SynthArgs<'_>) -> anyhow::Result<()> {
             truth.path.display()
         ),
     };
-    let mut output = claim(out, "synth", &vehicle_inputs(&truth))?;
+    let mut output = claim(out, default, "synth", &vehicle_inputs(&truth), existing)?;
+    let out = output.dir().to_path_buf();
     let runs = model::synth(&truth, &plan, seed, noise).map_err(|e| anyhow::anyhow!(e))?;
     let dir = output.staging()?;
     let write = |name: &str, text: &str| -> anyhow::Result<()> {

@@ -198,9 +198,9 @@ impl Journal {
     /// A missing journal, a different fingerprint, or a damaged line before the last (named
     /// by its number).
     pub fn open_resume(path: &Path, fingerprint: &str) -> Result<Resumed, String> {
-        let bytes = std::fs::read(path).map_err(|e| {
+        let bytes = crate::error::read_input(path).map_err(|e| {
             format!(
-                "{}: cannot resume: {e} (run without --resume to start)",
+                "{}: cannot resume: {e} (run with --replace instead of --resume to start again)",
                 path.display()
             )
         })?;
@@ -222,10 +222,10 @@ impl Journal {
         for (k, raw) in lines.iter().enumerate() {
             let n = k + 1;
             let text = std::str::from_utf8(raw)
-                .map_err(|_| format!("{}:{n}: damaged journal line: not UTF-8; the journal cannot be resumed (run without --resume to start again)", path.display()))?;
+                .map_err(|_| format!("{}:{n}: damaged journal line: not UTF-8; the journal cannot be resumed (run with --replace instead of --resume to start again)", path.display()))?;
             let json = checked(text).map_err(|why| {
                 format!(
-                    "{}:{n}: damaged journal line: {why}; the journal cannot be resumed (run without --resume to start again)",
+                    "{}:{n}: damaged journal line: {why}; the journal cannot be resumed (run with --replace instead of --resume to start again)",
                     path.display()
                 )
             })?;
@@ -235,7 +235,7 @@ impl Journal {
                 })?;
                 if h.robosalmon_journal != FORMAT {
                     return Err(format!(
-                        "{}: journal format {} was written by another version of robosalmon (this one reads format {FORMAT}); run without --resume to start again",
+                        "{}: journal format {} was written by another version of robosalmon (this one reads format {FORMAT}); run with --replace instead of --resume to start again",
                         path.display(),
                         h.robosalmon_journal
                     ));
@@ -243,7 +243,7 @@ impl Journal {
                 if h.fingerprint != fingerprint {
                     return Err(format!(
                         "{}: the journal belongs to a different study or model version \
-                         (fingerprint {} ≠ {fingerprint}); run without --resume to start again",
+                         (fingerprint {} ≠ {fingerprint}); run with --replace instead of --resume to start again",
                         path.display(),
                         crate::error::shown(&h.fingerprint)
                     ));
@@ -256,7 +256,7 @@ impl Journal {
                 // Entries of one batch arrive in completion order, but each index once.
                 if !seen.insert(e.index) {
                     return Err(format!(
-                        "{}:{n}: a second journal entry for evaluation {} (two runs wrote into one journal?); the journal cannot be resumed (run without --resume to start again)",
+                        "{}:{n}: a second journal entry for evaluation {} (two runs wrote into one journal?); the journal cannot be resumed (run with --replace instead of --resume to start again)",
                         path.display(),
                         e.index
                     ));

@@ -458,7 +458,7 @@ impl<'p, P: Problem> Evaluator<'p, P> {
                 if &e.key != key {
                     return Err(EvalError::Journal(format!(
                         "journal entry {index} is for design `{}`, but the study asks for `{key}`: \
-                         the study or the model changed since the journal was written; run without --resume",
+                         the study or the model changed since the journal was written; run with --replace instead of --resume",
                         e.key
                     )));
                 }

@@ -83,8 +83,8 @@ pub fn file_sum(path: &Path) -> Result<FileSum, OutError> {
 /// A marker that cannot be read or parsed.
 pub fn read_marker(dir: &Path) -> Result<Option<Marker>, OutError> {
     let p = dir.join(MARKER);
-    match std::fs::read_to_string(&p) {
-        Ok(text) => serde_json::from_str(&text)
+    match crate::error::read_input(&p) {
+        Ok(bytes) => serde_json::from_slice(&bytes)
             .map(Some)
             .map_err(|e| oerr(&p, format!("damaged marker file: {e}"))),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),

@@ -169,6 +169,79 @@ pub fn vehicle_inputs(cfg: &crate::config::VehicleConfig) -> Vec<PathBuf> {
     v
 }
 
+/// What a claim may do with a finished or interrupted output already in the folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Existing {
+    /// Refuse it (the default): a finished result is never replaced by accident.
+    Refuse,
+    /// Replace it (`--replace`): only what that output held is removed.
+    Replace,
+    /// Continue it (`--resume`): the folder must hold an output of the same command.
+    Resume,
+}
+
+/// What an output folder already holds, as a claim without `--replace` sees it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Held {
+    /// The command that wrote it.
+    pub command: String,
+    /// Whether that run finished.
+    pub complete: bool,
+}
+
+/// The output `dir` holds, if any: a marker whose output still has an entry there (or an
+/// interrupted run's marker with anything of its own beside it). A folder with no marker,
+/// or whose output was emptied, holds nothing to lose.
+///
+/// # Errors
+/// A damaged marker.
+pub fn held(dir: &Path) -> Result<Option<Held>, OutError> {
+    if !dir.is_dir() {
+        return Ok(None);
+    }
+    let Some(m) = read_marker(dir)? else {
+        return Ok(None);
+    };
+    let present = entries(dir)?;
+    let holds = if m.complete {
+        m.entries.iter().any(|e| present.contains(e))
+    } else {
+        present
+            .iter()
+            .any(|e| !is_ours(e) && !m.foreign.contains(e))
+    };
+    Ok(holds.then_some(Held {
+        command: m.command,
+        complete: m.complete,
+    }))
+}
+
+/// The one-line refusal of a claim without `--replace` on a folder that holds `h`.
+fn refusal(dir: &Path, h: &Held) -> OutError {
+    if h.complete {
+        oerr(
+            dir,
+            format!(
+                "holds the finished output of `{}`; nothing was changed: pass --replace to replace it, or pick another --out",
+                h.command
+            ),
+        )
+    } else if h.command == "run" {
+        oerr(
+            dir,
+            "holds an interrupted `run` output; nothing was changed: pass --resume to finish it, or --replace to start again",
+        )
+    } else {
+        oerr(
+            dir,
+            format!(
+                "holds an unfinished output of `{}`; nothing was changed: pass --replace to replace it, or pick another --out",
+                h.command
+            ),
+        )
+    }
+}
+
 /// How a claimed folder is written.
 #[derive(Debug, Clone, PartialEq, Eq)]
 enum Mode {
@@ -201,12 +274,18 @@ pub struct Output {
 
 impl Output {
     /// Claims `dir` for `command`, whose inputs are `inputs`: refuses a file, a folder that
-    /// is neither empty nor this program's output, and a folder holding an input; creates it
-    /// if needed and locks it.
+    /// is neither empty nor this program's output, a folder holding an input, and (unless
+    /// `existing` says to replace or resume it) a folder holding a finished or interrupted
+    /// output; creates it if needed and locks it.
     ///
     /// # Errors
     /// One line naming the folder and what to do.
-    pub fn claim(dir: &Path, command: &str, inputs: &[PathBuf]) -> Result<Self, OutError> {
+    pub fn claim(
+        dir: &Path,
+        command: &str,
+        inputs: &[PathBuf],
+        existing: Existing,
+    ) -> Result<Self, OutError> {
         if dir.as_os_str().is_empty() {
             return Err(oerr(dir, "empty output folder name"));
         }
@@ -239,7 +318,9 @@ impl Output {
                 created = true;
             }
         }
-        let marker_text = std::fs::read_to_string(dir.join(MARKER)).ok();
+        let marker_text = crate::error::read_input(&dir.join(MARKER))
+            .ok()
+            .and_then(|b| String::from_utf8(b).ok());
         let marker = read_marker(dir)?;
         let present = entries(dir)?;
         let previous: BTreeSet<String> = match &marker {
@@ -295,6 +376,14 @@ impl Output {
             took_over,
             lock: Some(lock),
         };
+        // Under the lock (a second run into a busy folder is told so by `acquire`), and
+        // before anything is cleaned up: a finished or interrupted result stays unless the
+        // user asked to replace or resume it. `out` drops with the refusal, releasing the lock.
+        if existing == Existing::Refuse {
+            if let Some(h) = held(dir)? {
+                return Err(refusal(dir, &h));
+            }
+        }
         // Temporary folders of runs that were killed (we hold the lock: nobody uses them).
         for e in &present {
             if e.starts_with(STAGING) || e.starts_with(&format!("{LOCK}.stale-")) {
@@ -330,7 +419,7 @@ impl Output {
             ));
         }
         verify(dir, &marker)?;
-        let mut out = Self::claim(dir, command, &[])?;
+        let mut out = Self::claim(dir, command, &[], Existing::Replace)?;
         // Re-read under the lock (another run may have finished meanwhile).
         let marker = read_marker(dir)?.unwrap_or(marker);
         verify(dir, &marker)?;
@@ -386,16 +475,7 @@ impl Output {
     pub fn in_place(&mut self, resume: bool) -> Result<PathBuf, OutError> {
         let entries_now = entries(&self.dir)?;
         if resume {
-            let m = read_marker(&self.dir)?;
-            if m.as_ref().is_none_or(|m| m.command != self.command) {
-                return Err(oerr(
-                    &self.dir,
-                    format!(
-                        "nothing to resume: this folder holds no `{}` output (run without --resume)",
-                        self.command
-                    ),
-                ));
-            }
+            self.check_resumable()?;
         } else if let Some((_, prev)) = &self.previous {
             let trash = self.dir.join(format!("{PREVIOUS}{}", std::process::id()));
             // A killed run with this PID may have left one behind.
@@ -416,6 +496,25 @@ impl Output {
         self.mode = Some(Mode::InPlace { resumed: resume });
         write_marker(&self.dir, &self.in_progress())?;
         Ok(self.dir.clone())
+    }
+
+    /// Refuses a `--resume` of a folder that holds no output of this command, touching
+    /// nothing (a caller checks its journal next, also before anything is written).
+    ///
+    /// # Errors
+    /// One line naming the folder.
+    pub fn check_resumable(&self) -> Result<(), OutError> {
+        let m = read_marker(&self.dir)?;
+        if m.as_ref().is_none_or(|m| m.command != self.command) {
+            return Err(oerr(
+                &self.dir,
+                format!(
+                    "nothing to resume: this folder holds no `{}` output (run without --resume)",
+                    self.command
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The marker of an output being written: everything but the foreign entries is ours.
@@ -633,7 +732,7 @@ mod tests {
 
     /// A complete output in `dir` holding `a.txt`.
     fn first_output(dir: &Path) {
-        let mut o = Output::claim(dir, "simulate", &[]).unwrap();
+        let mut o = Output::claim(dir, "simulate", &[], Existing::Replace).unwrap();
         write(&o.staging().unwrap().join("a.txt"), "first");
         o.commit().unwrap();
     }
@@ -644,7 +743,7 @@ mod tests {
         let dir = d.path().join("out");
         first_output(&dir);
         write(&dir.join("mine.txt"), "the user's");
-        let mut o = Output::claim(&dir, "compare", &[]).unwrap();
+        let mut o = Output::claim(&dir, "compare", &[], Existing::Replace).unwrap();
         write(&o.staging().unwrap().join("b.txt"), "second");
         o.commit().unwrap();
         assert!(!dir.join("a.txt").exists());
@@ -669,7 +768,7 @@ mod tests {
         first_output(&dir);
         let marker = std::fs::read(dir.join(MARKER)).unwrap();
         {
-            let mut o = Output::claim(&dir, "run", &[]).unwrap();
+            let mut o = Output::claim(&dir, "run", &[], Existing::Replace).unwrap();
             o.in_place(false).unwrap();
             assert!(
                 !dir.join("a.txt").exists(),
@@ -686,13 +785,13 @@ mod tests {
         // Into a new folder, a failed run that can be resumed keeps what it wrote.
         let fresh = d.path().join("fresh");
         {
-            let mut o = Output::claim(&fresh, "run", &[]).unwrap();
+            let mut o = Output::claim(&fresh, "run", &[], Existing::Replace).unwrap();
             o.in_place(false).unwrap();
             write(&fresh.join("journal.jsonl"), "partial");
             o.set_resumable();
         }
         assert!(fresh.join("journal.jsonl").is_file());
-        let mut o = Output::claim(&fresh, "run", &[]).unwrap();
+        let mut o = Output::claim(&fresh, "run", &[], Existing::Resume).unwrap();
         o.in_place(true).unwrap();
         o.finish().unwrap();
         let m = read_marker(&fresh).unwrap().unwrap();
@@ -700,7 +799,7 @@ mod tests {
         // … and one that failed before it could be resumed leaves nothing.
         let gone = d.path().join("gone");
         {
-            let mut o = Output::claim(&gone, "run", &[]).unwrap();
+            let mut o = Output::claim(&gone, "run", &[], Existing::Replace).unwrap();
             o.in_place(false).unwrap();
             write(&gone.join("study.toml"), "x");
         }
@@ -708,11 +807,45 @@ mod tests {
     }
 
     #[test]
+    fn a_finished_or_interrupted_output_is_refused_unless_replaced_or_resumed() {
+        let d = tempfile::tempdir().unwrap();
+        let dir = d.path().join("out");
+        first_output(&dir);
+        let before = std::fs::read(dir.join(MARKER)).unwrap();
+        let e = Output::claim(&dir, "simulate", &[], Existing::Refuse).unwrap_err();
+        assert!(
+            e.message.contains("finished output of `simulate`") && e.message.contains("--replace"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read(dir.join(MARKER)).unwrap(), before);
+        assert_eq!(entries(&dir).unwrap().len(), 2, "the lock is released");
+        // An interrupted study: --resume or --replace.
+        let run = d.path().join("run");
+        {
+            let mut o = Output::claim(&run, "run", &[], Existing::Refuse).unwrap();
+            o.in_place(false).unwrap();
+            write(&run.join("journal.jsonl"), "partial");
+            o.set_resumable();
+        }
+        let e = Output::claim(&run, "run", &[], Existing::Refuse).unwrap_err();
+        assert!(
+            e.message.contains("--resume") && e.message.contains("--replace"),
+            "{e}"
+        );
+        assert!(Output::claim(&run, "run", &[], Existing::Resume).is_ok());
+        assert!(Output::claim(&run, "run", &[], Existing::Replace).is_ok());
+        // A folder whose output was emptied by hand holds nothing to lose.
+        std::fs::remove_file(dir.join("a.txt")).unwrap();
+        assert_eq!(held(&dir).unwrap(), None);
+        assert!(Output::claim(&dir, "simulate", &[], Existing::Refuse).is_ok());
+    }
+
+    #[test]
     fn a_lock_refuses_a_second_claim_and_is_released() {
         let d = tempfile::tempdir().unwrap();
         let dir = d.path().join("out");
-        let o = Output::claim(&dir, "run", &[]).unwrap();
-        let e = Output::claim(&dir, "simulate", &[]).unwrap_err();
+        let o = Output::claim(&dir, "run", &[], Existing::Replace).unwrap();
+        let e = Output::claim(&dir, "simulate", &[], Existing::Replace).unwrap_err();
         assert!(
             e.message.contains("in use by another robosalmon run"),
             "{e}"
@@ -728,7 +861,7 @@ mod tests {
     fn a_changed_stored_table_is_refused_and_a_figure_is_not_checked() {
         let d = tempfile::tempdir().unwrap();
         let dir = d.path().join("out");
-        let mut o = Output::claim(&dir, "compare", &[]).unwrap();
+        let mut o = Output::claim(&dir, "compare", &[], Existing::Replace).unwrap();
         let s = o.staging().unwrap();
         write(&s.join("table.csv"), "1,2\n");
         write(&s.join("fig.svg"), "<svg/>");

@@ -266,18 +266,23 @@ type Prepared = (
 /// aside and writes the resolved study, baseline vehicle, catalogues and the journal's header;
 /// a resumed run opens the journal.
 fn prepare(study: &Study, opts: &RunOptions, output: &mut Output) -> Result<Prepared, StudyError> {
-    let out = &output.in_place(opts.resume).map_err(out_err)?;
     let fingerprint = study.fingerprint().map_err(|message| StudyError::Io {
-        path: out.clone(),
+        path: output.dir().to_path_buf(),
         message,
     })?;
-    let journal_path = out.join("journal.jsonl");
+    let journal_path = output.dir().join("journal.jsonl");
     if opts.resume {
+        // Every check that can refuse a resume (the folder's command, the journal's
+        // fingerprint and every line of it) runs before anything in the folder changes, so a
+        // refused resume leaves a finished output as it was.
+        output.check_resumable().map_err(out_err)?;
         let r = Journal::open_resume(&journal_path, &fingerprint)
             .map_err(|m| StudyError::Eval(EvalError::Journal(m)))?;
+        output.in_place(true).map_err(out_err)?;
         output.set_resumable();
         return Ok((r.journal, r.entries, r.dropped));
     }
+    let out = &output.in_place(false).map_err(out_err)?;
     // The baseline vehicles beside the study, with data files copied so the folder is whole.
     for (k, m) in study.members.iter().enumerate() {
         let name = study.member_file("baseline", k);
