@@ -182,7 +182,7 @@ pub fn locate(beside: Option<&Path>, name: &str) -> PathBuf {
         Some(dir) => tidy(dir.join(named)),
         None => named.to_path_buf(),
     };
-    if embedded(&first).is_some() || (!is_embedded(&first) && first.is_file()) {
+    if embedded(&first).is_some() || (!is_embedded(&first) && present(&first)) {
         return first;
     }
     let data = data_name(named);
@@ -190,7 +190,7 @@ pub fn locate(beside: Option<&Path>, name: &str) -> PathBuf {
     if from_command_line && !named.starts_with("data") {
         return first;
     }
-    if !from_command_line && data.is_file() {
+    if !from_command_line && present(&data) {
         return data;
     }
     let inside = embedded_path(&data.to_string_lossy());
@@ -198,6 +198,14 @@ pub fn locate(beside: Option<&Path>, name: &str) -> PathBuf {
         return inside;
     }
     first
+}
+
+/// Whether something other than a folder is at `p` (a file, a device, a pipe, a symlink even
+/// if dangling): the search stops there and the reader says precisely why it cannot be read,
+/// rather than the search passing it by and reporting the file missing.
+#[must_use]
+pub fn present(p: &Path) -> bool {
+    std::fs::symlink_metadata(p).is_ok_and(|m| !m.is_dir())
 }
 
 /// Copies a data file (embedded or on disk) to `dst`.

@@ -236,7 +236,76 @@ pub fn without_bom(text: &str) -> &str {
     text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
-/// Reads a text file: refuses one larger than [`limits::MAX_FILE_BYTES`], drops a UTF-8 BOM.
+/// Opens an input file for a bounded read: refuses a folder and anything that is not a
+/// regular file (a device such as `/dev/zero` or `/dev/urandom` never ends, a named pipe
+/// without a writer never opens), and a regular file larger than
+/// [`limits::MAX_FILE_BYTES`].
+///
+/// # Errors
+/// The operating-system error, or one saying what the path is instead of a file.
+pub fn open_input(path: &std::path::Path) -> std::io::Result<std::fs::File> {
+    let meta = std::fs::metadata(path)?;
+    if meta.is_dir() {
+        return Err(std::io::Error::other("is a folder, not a file"));
+    }
+    if !meta.is_file() {
+        return Err(std::io::Error::other(format!(
+            "is {}, not a regular file: give the path of a file",
+            special_kind(&meta)
+        )));
+    }
+    if meta.len() > limits::MAX_FILE_BYTES {
+        return Err(too_large(meta.len()));
+    }
+    std::fs::File::open(path)
+}
+
+/// What a non-regular file is, in words.
+fn special_kind(meta: &std::fs::Metadata) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+        if t.is_fifo() {
+            return "a named pipe";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    let _ = meta;
+    "a special file"
+}
+
+fn too_large(bytes: u64) -> std::io::Error {
+    std::io::Error::other(format!(
+        "{bytes} bytes or more; input files are limited to {} bytes",
+        limits::MAX_FILE_BYTES
+    ))
+}
+
+/// Reads a whole input file through [`open_input`], stopping at the size limit: a file that
+/// grows while it is read, or one whose stated length is 0 (as in `/proc`), is still
+/// bounded.
+///
+/// # Errors
+/// As [`open_input`], or more than [`limits::MAX_FILE_BYTES`] read.
+pub fn read_input(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read as _;
+    let f = open_input(path)?;
+    let mut buf = Vec::new();
+    f.take(limits::MAX_FILE_BYTES + 1).read_to_end(&mut buf)?;
+    if buf.len() as u64 > limits::MAX_FILE_BYTES {
+        return Err(too_large(buf.len() as u64));
+    }
+    Ok(buf)
+}
+
+/// Reads a text file: refuses one larger than [`limits::MAX_FILE_BYTES`] and anything that is
+/// not a regular file ([`read_input`]), drops a UTF-8 BOM.
 ///
 /// # Errors
 /// [`LoadError::Io`] naming the path.
@@ -254,18 +323,13 @@ pub fn read_text(path: &std::path::Path) -> Result<String, LoadError> {
             "no embedded default of that name",
         )));
     }
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if meta.is_dir() {
-        return Err(io(std::io::Error::other("is a folder, not a file")));
-    }
-    if meta.len() > limits::MAX_FILE_BYTES {
-        return Err(io(std::io::Error::other(format!(
-            "{} bytes; input files are limited to {} bytes",
-            meta.len(),
-            limits::MAX_FILE_BYTES
-        ))));
-    }
-    let text = std::fs::read_to_string(path).map_err(io)?;
+    let bytes = read_input(path).map_err(io)?;
+    let text = String::from_utf8(bytes).map_err(|_| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "stream did not contain valid UTF-8",
+        ))
+    })?;
     Ok(match text.strip_prefix('\u{feff}') {
         Some(t) => t.to_string(),
         None => text,

@@ -250,15 +250,7 @@ fn read_parquet(path: &Path) -> Result<Raw, LoadError> {
         path: path.to_path_buf(),
         source,
     };
-    let meta = std::fs::metadata(path).map_err(io_err)?;
-    if meta.len() > limits::MAX_FILE_BYTES {
-        return Err(io_err(std::io::Error::other(format!(
-            "{} bytes; input files are limited to {} bytes",
-            meta.len(),
-            limits::MAX_FILE_BYTES
-        ))));
-    }
-    let f = std::fs::File::open(path).map_err(io_err)?;
+    let f = crate::error::open_input(path).map_err(io_err)?;
     let mut reader = ParquetReader::new(f);
     // Check the column types before reading any data: only floats and integers (and a text
     // run_id) are tank-test data; anything else is refused by name, never cast.
@@ -482,6 +474,16 @@ fn validate(path: &Path, raw: Raw, drop_invalid: bool) -> Result<Dataset, LoadEr
         run.t_s.push(t);
     }
     ds.runs.extend(current);
+    if ds.runs.is_empty() {
+        return Err(LoadError::Data {
+            path: path.to_path_buf(),
+            message: if ds.dropped > 0 {
+                format!("no rows left: all {} were dropped as invalid", ds.dropped)
+            } else {
+                "no rows of data under the header".into()
+            },
+        });
+    }
     if ds
         .runs
         .iter()

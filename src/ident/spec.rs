@@ -393,7 +393,7 @@ impl Identification {
         let mut dropped = 0;
         for (i, d) in file.data.iter().enumerate() {
             let p = crate::defaults::locate(Some(&dir), d);
-            if !p.is_file() && crate::defaults::embedded(&p).is_none() {
+            if !crate::defaults::present(&p) && crate::defaults::embedded(&p).is_none() {
                 return Err(err(
                     "data",
                     0,
