@@ -50,7 +50,9 @@ impl ValueKind {
         })
     }
 
-    fn name(self) -> &'static str {
+    /// The kind in words ("a number", "text", …).
+    #[must_use]
+    pub fn name(self) -> &'static str {
         match self {
             Self::Float => "a number",
             Self::Integer => "a whole number",
@@ -560,7 +562,15 @@ fn load_table(vehicle: &Path, tree: &mut toml::Table) -> Result<Arc<PropellerTab
         .and_then(toml::Value::as_str)
         .unwrap_or_default();
     let path = crate::defaults::locate(vehicle.parent(), named);
-    let table = PropellerTable::load(&path)?;
+    // A table that cannot be read is named with the key that names it (the path alone does not
+    // say which key of which file asked for it).
+    let table = PropellerTable::load(&path).map_err(|e| match e {
+        LoadError::Io { path, source } => LoadError::Data {
+            path,
+            message: format!("cannot read the file `propulsion.table` names: {source}"),
+        },
+        e => e,
+    })?;
     let canonical = std::fs::canonicalize(&path).unwrap_or(path);
     if let Some(slot) = tree
         .get_mut("propulsion")

@@ -14,7 +14,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::config::{Assignment, KeyPath, VehicleSpec};
+use crate::config::{Assignment, KeyPath, ValueKind, VehicleSpec};
 use crate::eval::DesignKey;
 use crate::optim::{Continuous, Point, Space};
 
@@ -144,13 +144,15 @@ impl DesignSpace {
     /// Checks every key each variable sets against the specs of the vehicles it applies to.
     ///
     /// # Errors
-    /// The index of the first variable a vehicle cannot take, and why (a categorical value of
-    /// the wrong kind).
+    /// The index of the first variable a vehicle cannot take, the field of the study file to
+    /// point at (`key` or `values`), and why: a real or integer variable on a key that does not
+    /// hold a number (a text key such as `hull.added_mass_coriolis`), or a categorical value
+    /// of the wrong kind. Found here, before any evaluation runs.
     pub fn new(
         variables: Vec<Variable>,
         scopes: Vec<Option<usize>>,
         specs: &[&VehicleSpec],
-    ) -> Result<Self, (usize, String)> {
+    ) -> Result<Self, (usize, &'static str, String)> {
         let mut keys = vec![BTreeMap::new(); specs.len()];
         for (i, v) in variables.iter().enumerate() {
             for (m, spec) in specs.iter().enumerate() {
@@ -159,10 +161,25 @@ impl DesignSpace {
                 }
                 for k in v.keys() {
                     let Ok(kp) = spec.key_path(k) else { continue };
-                    if let Variable::Categorical { values, .. } = v {
-                        for x in values {
-                            Assignment::new(&kp, x.clone()).map_err(|e| (i, e))?;
+                    match v {
+                        Variable::Categorical { values, .. } => {
+                            for x in values {
+                                Assignment::new(&kp, x.clone()).map_err(|e| (i, "values", e))?;
+                            }
                         }
+                        Variable::Real { .. } | Variable::Integer { .. } => {
+                            if !matches!(kp.kind(), ValueKind::Float | ValueKind::Integer) {
+                                return Err((
+                                    i,
+                                    "key",
+                                    format!(
+                                        "`{k}` holds {}, not a number: a real or integer variable cannot set it (list its values in a categorical variable)",
+                                        kp.kind().name()
+                                    ),
+                                ));
+                            }
+                        }
+                        Variable::Catalogue { .. } => {}
                     }
                     keys[m].insert(k.to_string(), kp);
                 }

@@ -127,11 +127,11 @@ impl Ctx<'_> {
         members: &[Member],
     ) -> Result<DesignSpace, SpecError> {
         let specs: Vec<&VehicleSpec> = members.iter().map(|m| &m.cfg.spec).collect();
-        DesignSpace::new(variables, scopes, &specs).map_err(|(i, message)| {
+        DesignSpace::new(variables, scopes, &specs).map_err(|(i, field, message)| {
             self.key_err(
                 Some(("variables", i)),
-                "values",
-                format!("variables[{i}].values"),
+                field,
+                format!("variables[{i}].{field}"),
                 message,
             )
         })
