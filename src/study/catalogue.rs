@@ -2,7 +2,10 @@
 //! columns in SI units, and list cells separated by `;` (`gear_ratios = 5;11;20`).
 //!
 //! Every cell must be present: a missing value is an error naming the file, row and column,
-//! never a silent default.
+//! never a silent default. A column whose name carries a unit (`resistance_ohm`, `mass_kg`:
+//! [`crate::names::unit`]) holds a product's rated magnitudes: each of its cells (each element
+//! of a list) must be a finite number ≥ 0, checked when the catalogue loads, so a negative
+//! resistance or a word where a current belongs is refused before any design is built.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -65,6 +68,21 @@ impl Catalogue {
         for crate::csv::Row { line, cells } in table.rows {
             if let Some((c, _)) = columns.iter().zip(&cells).find(|(_, v)| v.is_empty()) {
                 return Err(err(line, c, "missing value".into()));
+            }
+            for (c, v) in columns.iter().zip(&cells) {
+                if crate::names::unit(c).is_none_or(|u| u == "–") {
+                    continue;
+                }
+                for part in v.split(';') {
+                    let x = crate::csv::number(path, line, c, part.trim())?;
+                    if x < 0.0 {
+                        return Err(err(
+                            line,
+                            c,
+                            format!("{x}: a rated magnitude in a column with a unit must be ≥ 0"),
+                        ));
+                    }
+                }
             }
             let cells: HashMap<String, String> = columns.iter().cloned().zip(cells).collect();
             let name = cells["name"].clone();
@@ -134,6 +152,23 @@ mod tests {
         assert_eq!(c.cell(&c.rows[0], "source").unwrap(), "maker, datasheet");
         assert_eq!(c.numbers(&c.rows[0], "ratios").unwrap(), vec![5.0, 11.0]);
         assert!(c.number(&c.rows[1], "kind").is_err());
+    }
+
+    #[test]
+    fn a_negative_or_textual_rating_names_row_and_column() {
+        let neg = "name,r_ohm\nA,1.5\nB,-3\n";
+        let e = Catalogue::parse(Path::new("m.csv"), neg)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("m.csv") && e.contains("r_ohm") && e.contains("≥ 0"),
+            "{e}"
+        );
+        let word = "name,r_ohm\nA,abc\n";
+        let e = Catalogue::parse(Path::new("m.csv"), word)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("m.csv") && e.contains("r_ohm"), "{e}");
     }
 
     #[test]
