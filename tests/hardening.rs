@@ -141,6 +141,26 @@ fn simulate(vehicle: &str, maneuver: &str, out: &Path, sets: &[&str]) -> Output 
     rs(&a)
 }
 
+/// As [`simulate`], replacing what `out` holds (`--replace`).
+fn resimulate(vehicle: &str, maneuver: &str, out: &Path, sets: &[&str]) -> Output {
+    let mut args = vec![
+        "simulate".to_string(),
+        "--vehicle".into(),
+        vehicle.into(),
+        "--maneuver".into(),
+        maneuver.into(),
+        "--out".into(),
+        s(out),
+        "--replace".into(),
+    ];
+    for x in sets {
+        args.push("--set".into());
+        args.push((*x).to_string());
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    rs(&args)
+}
+
 /// A short manoeuvre setting, so the CLI tests stay quick.
 const QUICK: &str = "maneuvers.step.hold_s=0.2";
 
@@ -244,7 +264,7 @@ fn replacing_an_output_removes_only_what_it_held_and_a_failed_run_keeps_it() {
     assert!(out.join("fin_angle.svg").is_file() && out.join("robosalmon-output.json").is_file());
     std::fs::write(out.join("my_notes.txt"), "keep me").unwrap();
     // A propeller run replaces it: the tendon-only figures go, the user's file stays.
-    ok(&simulate("propeller", "step", &out, &[QUICK]));
+    ok(&resimulate("propeller", "step", &out, &[QUICK]));
     assert!(!out.join("fin_angle.svg").exists());
     assert_eq!(
         std::fs::read_to_string(out.join("my_notes.txt")).unwrap(),
@@ -262,7 +282,7 @@ fn replacing_an_output_removes_only_what_it_held_and_a_failed_run_keeps_it() {
         .any(|e| e == "my_notes.txt"));
     // A failed run (a diverging simulation) leaves the previous output as it was.
     let before = snapshot(&out);
-    let e = fails(&simulate(
+    let e = fails(&resimulate(
         "tendon",
         "surge",
         &out,
@@ -281,14 +301,14 @@ fn replacing_an_output_removes_only_what_it_held_and_a_failed_run_keeps_it() {
         ),
     )
     .unwrap();
-    let e = fails(&rs(&["run", &s(&sf), "--out", &s(&out)]));
+    let e = fails(&rs(&["run", &s(&sf), "--out", &s(&out), "--replace"]));
     assert!(e.contains("on_failure = \"abort\""), "{e}");
     assert_eq!(snapshot(&out), before);
     no_leftovers(tmp.path());
     // A new output that would overwrite a file the user put there is refused.
     std::fs::write(out.join("fin_angle.svg"), "the user's figure").unwrap();
     let before = snapshot(&out);
-    let e = fails(&simulate("tendon", "step", &out, &[QUICK]));
+    let e = fails(&resimulate("tendon", "step", &out, &[QUICK]));
     assert!(
         e.contains("fin_angle.svg") && e.contains("not written by robosalmon"),
         "{e}"
@@ -325,7 +345,7 @@ fn a_second_run_into_a_locked_folder_is_refused_and_a_stale_lock_is_taken_over()
     )
     .unwrap();
     let t0 = Instant::now();
-    let e = fails(&simulate("tendon", "step", &out, &[QUICK]));
+    let e = fails(&resimulate("tendon", "step", &out, &[QUICK]));
     assert!(e.contains("in use by another robosalmon run"), "{e}");
     assert!(
         t0.elapsed() < Duration::from_secs(30),
@@ -342,7 +362,7 @@ fn a_second_run_into_a_locked_folder_is_refused_and_a_stale_lock_is_taken_over()
         ),
     )
     .unwrap();
-    let o = simulate("tendon", "step", &out, &[QUICK]);
+    let o = resimulate("tendon", "step", &out, &[QUICK]);
     ok(&o);
     let note = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -356,12 +376,13 @@ fn a_second_run_into_a_locked_folder_is_refused_and_a_stale_lock_is_taken_over()
         format!("{{\"pid\":{dead},\"host\":\"elsewhere\",\"started\":\"2026-01-01T00:00:00Z\",\"command\":\"run\"}}\n"),
     )
     .unwrap();
-    let e = fails(&simulate("tendon", "step", &out, &[QUICK]));
+    let e = fails(&resimulate("tendon", "step", &out, &[QUICK]));
     assert!(e.contains("on host elsewhere"), "{e}");
     std::fs::remove_file(&lock).unwrap();
 }
 
 #[test]
+#[ignore = "slow tier: two 48-evaluation studies at once (about 10 s)"]
 fn two_concurrent_runs_into_one_folder_do_not_mix() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
@@ -574,12 +595,19 @@ fn a_damaged_journal_is_detected_in_each_way() {
 }
 
 #[test]
+#[ignore = "slow tier: four seeded kills and a resume (about 15 s)"]
 fn seeded_sigkills_at_random_moments_then_resume_give_the_uninterrupted_result() {
     use rand::{Rng, SeedableRng};
     let tmp = tempfile::tempdir().unwrap();
     let budget = "60";
-    let args =
-        |out: &Path, resume: bool| study_args("tendon_geometry", budget, out, Some("2"), resume);
+    // A run that is not resumed starts again over what a killed run left: `--replace`.
+    let args = |out: &Path, resume: bool| {
+        let mut a = study_args("tendon_geometry", budget, out, Some("2"), resume);
+        if !resume && out.exists() {
+            a.push("--replace".into());
+        }
+        a
+    };
     let full = tmp.path().join("full");
     ok(&rs(&strs(&args(&full, false))));
     let reference = table_without_wall_time(&full);
@@ -941,7 +969,12 @@ fn a_full_disk_leaves_the_previous_output_intact_and_nothing_behind() {
         .status()
         .is_ok_and(|st| st.success());
     if !mounted {
-        eprintln!("note: skipped: cannot mount a small tmpfs here (needs root)");
+        // CI runs as root and sets ROBOSALMON_REQUIRE_TMPFS=1: there the skip is a failure.
+        assert!(
+            std::env::var_os("ROBOSALMON_REQUIRE_TMPFS").is_none_or(|v| v != "1"),
+            "cannot mount a small tmpfs, and ROBOSALMON_REQUIRE_TMPFS=1 requires this test"
+        );
+        eprintln!("note: skipped: cannot mount a small tmpfs here (needs root; ROBOSALMON_REQUIRE_TMPFS=1 makes this a failure)");
         return;
     }
     struct Unmount(PathBuf);
@@ -954,7 +987,18 @@ fn a_full_disk_leaves_the_previous_output_intact_and_nothing_behind() {
     let out = mnt.join("out");
     ok(&simulate("tendon", "step", &out, &[QUICK]));
     let before = snapshot(&out);
-    let e = fails(&simulate("tendon", "step", &out, &[QUICK]));
+    let e = fails(&rs(&[
+        "simulate",
+        "--vehicle",
+        "tendon",
+        "--maneuver",
+        "step",
+        "--set",
+        QUICK,
+        "--out",
+        &s(&out),
+        "--replace",
+    ]));
     assert!(e.contains("No space left on device"), "{e}");
     assert_eq!(snapshot(&out), before, "the previous output changed");
     no_leftovers(&mnt);
