@@ -3,7 +3,6 @@
 //! many cores there are: `--oversubscribe`) gives the single-process run's evaluations table and
 //! best design; a study whose worker rank is killed mid-run resumes, with or without MPI, to
 //! the uninterrupted result, losing and repeating nothing.
-#![cfg(feature = "mpi")]
 
 #[allow(dead_code)] // not every test file uses every helper
 mod common;

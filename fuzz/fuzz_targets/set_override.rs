@@ -14,7 +14,7 @@ fuzz_target!(|data: &[u8]| {
     let sets: Vec<String> = text.split('\0').take(3).map(str::to_string).collect();
     match VehicleConfig::from_text(&path, &base, &sets) {
         Ok(cfg) => {
-            VehicleConfig::from_text(&path, &cfg.resolved_toml, &[])
+            VehicleConfig::from_text(&path, &cfg.resolved_toml(), &[])
                 .expect("an overridden vehicle's resolved file loads again");
         }
         Err(e) => assert!(!e.to_string().contains('\n'), "{e}"),

@@ -11,7 +11,7 @@ fuzz_target!(|data: &[u8]| {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/vehicles/v.toml");
     match VehicleConfig::from_text(&path, text, &[]) {
         Ok(cfg) => {
-            VehicleConfig::from_text(&path, &cfg.resolved_toml, &[])
+            VehicleConfig::from_text(&path, &cfg.resolved_toml(), &[])
                 .expect("a loaded vehicle's resolved file loads again");
         }
         Err(e) => assert!(!e.to_string().contains('\n'), "{e}"),
