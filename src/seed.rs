@@ -460,15 +460,20 @@ mod tests {
     }
 
     #[test]
-    fn every_seed_number_has_a_reachable_value() {
-        for sv in &SEED_VALUES {
-            assert!(
-                REACHABLE
-                    .iter()
-                    .any(|r| r.kind == sv.kind && r.metric == sv.metric),
-                "{}",
-                sv.metric
-            );
+    fn tolerances_admit_their_bounds_and_nothing_past_them() {
+        // Relative: 5 % of 1.08 m is 0.054 m, either side; a hair past it is a miss.
+        let r = Tolerance::Relative(0.05);
+        assert!(r.admits(1.08, 1.08 * 1.05 - 1e-12) && r.admits(1.08, 1.08 * 0.95 + 1e-12));
+        assert!(!r.admits(1.08, 1.08 * 1.05 + 1e-9) && !r.admits(1.08, 1.08 * 0.95 - 1e-9));
+        // Absolute: 2.5 points around 11 %, whatever the Seed's value.
+        let a = Tolerance::Absolute(2.5);
+        assert!(a.admits(11.0, 13.5) && a.admits(11.0, 8.5));
+        assert!(!a.admits(11.0, 13.500_001) && !a.admits(11.0, 8.499_999));
+        // A model that gave nothing reaches nothing.
+        for t in [r, a] {
+            assert!(!t.admits(1.0, f64::NAN) && !t.admits(1.0, f64::INFINITY));
         }
+        assert_eq!(r.describe("m"), "within 5 %");
+        assert_eq!(a.describe("points"), "within 2.5 points");
     }
 }

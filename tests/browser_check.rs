@@ -183,3 +183,33 @@ fn files_beside_the_report_do_not_count() {
     let r = render_check(&path).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!((r.figures, r.drawn, r.broken_images), (1, 0, 1), "{r:?}");
 }
+
+#[test]
+fn an_empty_chart_with_background_axes_and_labels_is_not_drawn() {
+    // What plotters writes for a chart with no data: a white background rectangle over the
+    // whole plot, two axis lines, tick marks and labels. It must not count as drawn.
+    let empty = "<figure id=\"empty\"><svg xmlns=\"http://www.w3.org/2000/svg\" width=\"200\" \
+        height=\"120\" viewBox=\"0 0 200 120\"><rect x=\"0\" y=\"0\" width=\"200\" height=\"120\" \
+        fill=\"#FFFFFF\"/><polyline points=\"30,10 30,100\" stroke=\"black\"/>\
+        <polyline points=\"30,100 190,100\" stroke=\"black\"/><line x1=\"60\" y1=\"100\" x2=\"60\" \
+        y2=\"104\" stroke=\"black\"/><text x=\"100\" y=\"115\">time (s)</text>\
+        <text x=\"5\" y=\"60\">speed (m/s)</text></svg><figcaption>no data</figcaption></figure>";
+    let full = "<figure id=\"full\"><svg xmlns=\"http://www.w3.org/2000/svg\" width=\"200\" \
+        height=\"120\" viewBox=\"0 0 200 120\"><rect x=\"0\" y=\"0\" width=\"200\" height=\"120\" \
+        fill=\"#FFFFFF\"/><polyline points=\"30,100 80,40 130,60 190,20\" fill=\"none\" \
+        stroke=\"blue\"/><polyline points=\"30,100 80,80 190,70\" fill=\"none\" stroke=\"red\"/>\
+        <text x=\"150\" y=\"15\">tendon</text><circle cx=\"50\" cy=\"50\" r=\"2\"/></svg>\
+        <figcaption>two series</figcaption></figure>";
+    let html = page("Empty chart", &format!("{empty}\n{full}"));
+    let Some(r) = check("empty_chart", &html) else {
+        return;
+    };
+    assert_eq!((r.figures, r.drawn), (2, 1), "{r:?}");
+    let e = r.figure("empty").unwrap();
+    assert_eq!((e.series, e.marks), (0, 0), "{r:?}");
+    assert!(e.has_text("time (s)") && e.has_text("speed (m/s)"), "{r:?}");
+    let f = r.figure("full").unwrap();
+    assert_eq!((f.series, f.marks), (2, 1), "{r:?}");
+    assert!(f.has_text("tendon"), "{r:?}");
+    assert!(!r.is_clean(), "an empty chart makes the page unclean");
+}

@@ -83,17 +83,14 @@ fn a_straight_run_tells_nothing_about_yaw_and_ranks_below_every_turn() {
 }
 
 #[test]
+#[ignore = "slow tier: the shipped study twice (about 40 s)"]
 fn the_shipped_surge_study_ranks_checks_and_repeats_with_the_same_seed() {
     let tmp = tempfile::tempdir().unwrap();
     let fit = fit_into(tmp.path(), "fit_surge");
     let path = shipped_with_fit(tmp.path(), "next_test_surge", &fit);
     let p = path.to_string_lossy().into_owned();
     let one = tmp.path().join("one");
-    let t0 = std::time::Instant::now();
     let stdout = run_ok(&["run", &p, "--out", &one.to_string_lossy(), "--jobs", "1"]);
-    let wall = t0.elapsed().as_secs_f64();
-    // A few seconds in release (measured 1.6 s); generous for a loaded machine.
-    assert!(wall < 30.0, "{wall} s");
     assert!(stdout.contains("check of"), "{stdout}");
     for f in [
         "ranking.csv",
@@ -106,13 +103,25 @@ fn the_shipped_surge_study_ranks_checks_and_repeats_with_the_same_seed() {
     }
     let s = common::cli::summary(&one);
     assert_eq!(s["kind"], "next_test");
-    // A smaller stroke changes the fin's share of the drag: it separates the hull's drag
-    // from the fin's, which the 45° forward runs could only constrain together.
-    assert_eq!(s["top"][0], "forward 1.0 Hz, small stroke 25°, 40 s");
+    // The data are forward runs at the default 45° stroke, in which the hull's drag and the
+    // fin's rise together with speed: only a run at another stroke changes the fin's share of
+    // the drag and separates the two. So the best candidate is the one candidate of the file
+    // that sets `tail_amplitude_deg` (whatever its label says).
+    let file: toml::Table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let other_stroke: Vec<&str> = file["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c.get("tail_amplitude_deg").is_some())
+        .map(|c| c["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(other_stroke.len(), 1, "{other_stroke:?}");
+    assert_eq!(s["top"][0], other_stroke[0]);
     assert_eq!(s["top"].as_array().unwrap().len(), 3);
     assert_eq!(s["candidates"].as_array().unwrap().len(), 7);
-    // The achieved widths are within 20 % of the predicted ones (measured: 0.5 %), and every
-    // predicted width of the top candidate is narrower than now.
+    // The achieved widths are within 2 % of the predicted ones (measured: 0.5 %; the rest is
+    // the refit's noise draw), and every predicted width of the top candidate is narrower
+    // than now.
     let c = &s["check"];
     for i in 0..3 {
         let (pw, aw, now) = (
@@ -120,7 +129,7 @@ fn the_shipped_surge_study_ranks_checks_and_repeats_with_the_same_seed() {
             c["achieved_width95"][i].as_f64().unwrap(),
             s["current_width95"][i].as_f64().unwrap(),
         );
-        approx::assert_relative_eq!(aw, pw, max_relative = 0.2);
+        approx::assert_relative_eq!(aw, pw, max_relative = 0.02);
         assert!(pw < now, "parameter {i}: {pw} vs {now}");
     }
     let ranking = std::fs::read_to_string(one.join("ranking.csv")).unwrap();

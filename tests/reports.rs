@@ -21,6 +21,14 @@ fn figure_ids(html: &str) -> Vec<String> {
 /// beside the Markdown), no NaN, no empty table cell, nothing fetched from a network, no script;
 /// then renders it in headless Chromium. Returns the HTML.
 fn check_report(dir: &Path, expected: &[&str]) -> String {
+    check_report_rendered(dir, expected).0
+}
+
+/// As [`check_report`], also returning what Chromium drew (`None` without Chromium).
+fn check_report_rendered(
+    dir: &Path,
+    expected: &[&str],
+) -> (String, Option<common::browser::RenderCheck>) {
     let html = std::fs::read_to_string(dir.join("report.html")).expect("report.html");
     let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
     let ids = figure_ids(&html);
@@ -51,14 +59,25 @@ fn check_report(dir: &Path, expected: &[&str]) -> String {
         "a network reference"
     );
     assert!(!html.contains(env!("CARGO_MANIFEST_DIR")), "a machine path");
+    let mut rendered = None;
     if common::browser::require_chromium("reports").is_some() {
         let r = common::browser::render_check(&dir.join("report.html")).unwrap();
         assert_eq!(r.figures, ids.len(), "{r:?}");
         assert_eq!(r.drawn, r.figures, "a figure is not drawn: {r:?}");
         assert_eq!(r.broken_images, 0, "{r:?}");
         assert!(r.console_errors.is_empty(), "{:?}", r.console_errors);
+        // Every chart labels its axes: some text that is not a tick number.
+        for d in &r.details {
+            let words = d
+                .texts
+                .iter()
+                .filter(|t| t.chars().any(char::is_alphabetic) && t.parse::<f64>().is_err())
+                .count();
+            assert!(words >= 1, "{}: no axis label or legend: {d:?}", d.id);
+        }
+        rendered = Some(r);
     }
-    html
+    (html, rendered)
 }
 
 /// The value cells of the table row whose first cell is `key`.
@@ -78,6 +97,22 @@ fn row<'a>(html: &'a str, key: &str) -> Vec<&'a str> {
         .collect()
 }
 
+/// The cells of the first table row that starts with `start`, tags stripped.
+fn row_cells(html: &str, start: &str) -> Vec<String> {
+    let at = html
+        .find(start)
+        .unwrap_or_else(|| panic!("no row starting {start}"));
+    let end = html[at..].find("</tr>").unwrap() + at;
+    html[at..end]
+        .split("<td")
+        .skip(1)
+        .map(|c| {
+            let c = c.split_once('>').map_or(c, |x| x.1);
+            c.trim_end_matches("</td>").to_string()
+        })
+        .collect()
+}
+
 #[test]
 fn seed_comparison_writes_the_seeds_figures_and_numbers_and_rebuilds_identically() {
     let tmp = tempfile::tempdir().unwrap();
@@ -85,7 +120,7 @@ fn seed_comparison_writes_the_seeds_figures_and_numbers_and_rebuilds_identically
     let o = out.to_string_lossy().into_owned();
     let stdout = run_ok(&["run", &study("seed_comparison"), "--out", &o]);
     assert!(stdout.contains("report.html"), "{stdout}");
-    let html = check_report(
+    let (html, rendered) = check_report_rendered(
         &out,
         &[
             "fig03_servo_step",
@@ -95,6 +130,25 @@ fn seed_comparison_writes_the_seeds_figures_and_numbers_and_rebuilds_identically
             "fig10_zigzag",
         ],
     );
+    // In Chromium: the comparison figures draw one series per vehicle at least, and name both
+    // vehicles in their legends.
+    if let Some(r) = &rendered {
+        for (id, axes) in [
+            ("fig08_surge_speed", ["time (s)", "surge speed u (m/s)"]),
+            ("fig09_turning_circle", ["east y (m)", "north x (m)"]),
+            ("fig10_zigzag", ["time (s)", "heading ψ (deg)"]),
+        ] {
+            let d = r.figure(id).unwrap_or_else(|| panic!("{id} not rendered"));
+            assert!(d.series >= 2, "{id}: {} series: {d:?}", d.series);
+            for label in axes.iter().chain(&["tendon drive", "propeller"]) {
+                assert!(
+                    d.texts.iter().any(|t| t.contains(label)),
+                    "{id}: no text {label}: {:?}",
+                    d.texts
+                );
+            }
+        }
+    }
     // Both vehicles' metrics in every manoeuvre's table, after the unit, with a difference
     // column.
     let r = row(&html, "turn.steady_turn_radius_m");
@@ -121,17 +175,79 @@ fn seed_comparison_writes_the_seeds_figures_and_numbers_and_rebuilds_identically
         html.contains("only when |baseline| ≥"),
         "the change rule is not stated"
     );
-    // The Seed's numbers, each with the model's value and a verdict, and its findings.
-    assert!(html.contains(
-        "<td>steady turning radius (m)</td><td>tendon drive</td><td class=\"n\">1.080</td>"
-    ));
-    assert!(html.contains(
-        "<td>20/20 zig-zag first overshoot (%)</td><td>propeller</td><td class=\"n\">40.000</td>"
-    ));
-    let verdicts = html.matches("reached: ").count();
-    assert_eq!(verdicts, 4, "one verdict per Seed number");
-    let findings = html.matches("<td>yes</td>").count() + html.matches("<td>no</td>").count();
-    assert_eq!(findings, 5, "every finding judged");
+    // The Seed's numbers: each row's model value is the model's metric of the metrics table,
+    // and its verdict follows from the Seed's number, that value and the stated tolerance
+    // (5 % of the radius, 2.5 points of overshoot), judged here independently.
+    let seed_rows = [
+        (
+            "steady turning radius (m)",
+            "tendon drive",
+            "turn.steady_turn_radius_m",
+            1,
+            1.08,
+        ),
+        (
+            "20/20 zig-zag first overshoot (%)",
+            "tendon drive",
+            "zigzag.first_overshoot_pct",
+            1,
+            11.0,
+        ),
+        (
+            "steady turning radius (m)",
+            "propeller",
+            "turn.steady_turn_radius_m",
+            2,
+            1.33,
+        ),
+        (
+            "20/20 zig-zag first overshoot (%)",
+            "propeller",
+            "zigzag.first_overshoot_pct",
+            2,
+            40.0,
+        ),
+    ];
+    for (quantity, vehicle, metric, col, seed) in seed_rows {
+        let cells = row_cells(&html, &format!("<tr><td>{quantity}</td><td>{vehicle}</td>"));
+        let (seed_cell, model_cell, verdict) = (&cells[2], &cells[3], &cells[5]);
+        approx::assert_relative_eq!(seed_cell.parse::<f64>().unwrap(), seed, max_relative = 1e-9);
+        let model: f64 = model_cell.parse().unwrap();
+        let table: f64 = row(&html, metric)[col].parse().unwrap();
+        // The metrics table shows four significant digits, the Seed's table three decimals.
+        approx::assert_relative_eq!(model, table, max_relative = 1e-3);
+        let within = if metric.starts_with("turn.") {
+            (model - seed).abs() <= 0.05 * seed
+        } else {
+            (model - seed).abs() <= 2.5
+        };
+        assert_eq!(
+            verdict.starts_with("reached: "),
+            within,
+            "{quantity} / {vehicle}: {verdict}"
+        );
+        assert!(
+            verdict.starts_with("reached: ") || verdict.starts_with("not reached: "),
+            "{verdict}"
+        );
+    }
+    // Each finding's verdict follows from the two numbers beside it.
+    let findings = [
+        "the propeller vehicle is faster (maximum surge speed)",
+        "the propeller vehicle is faster (steady surge speed)",
+        "the tendon-drive vehicle turns tighter (steady radius)",
+        "the tendon-drive vehicle overshoots less in the 20/20 zig-zag",
+        "the tendon-drive vehicle completes the change of heading faster (time to the first 20°)",
+    ];
+    for f in findings {
+        let cells = row_cells(&html, &format!("<tr><td>{f}</td>"));
+        let (tendon, prop): (f64, f64) = (cells[2].parse().unwrap(), cells[3].parse().unwrap());
+        // Faster: the propeller's speed is the larger. Tighter, less overshoot, a quicker
+        // change of heading: the tendon drive's radius, overshoot or time is the smaller.
+        // Each finding holds when the propeller's number is the larger.
+        let holds = prop > tendon;
+        assert_eq!(cells[4], if holds { "yes" } else { "no" }, "{f}: {cells:?}");
+    }
     // The tendon vehicle's overshoot is given with its range over the execute phases.
     assert!(html.contains(" … "), "phase range missing");
     // Provenance with tag, range and source; the shared hull shown once; model version, step
@@ -289,7 +405,26 @@ fn every_study_kind_writes_a_report_that_rebuilds_from_its_tables() {
     for (name, budget, figures) in cases {
         let out = tmp.path().join(name);
         let o = out.to_string_lossy().into_owned();
-        let s = study(name);
+        let mut s = study(name);
+        if name == "fit_surge" {
+            // The shipped fit at the default steps with two starts of ten iterations each:
+            // every figure and table of a fit's report, in a third of the shipped study's time.
+            let text: String = std::fs::read_to_string(&s)
+                .unwrap()
+                .lines()
+                .filter(|l| !l.starts_with("set = [\"sim.dt_fast_s"))
+                .map(|l| match l {
+                    "starts = 6" => "starts = 2",
+                    "refine = 2" => "refine = 1",
+                    "max_iterations = 60" => "max_iterations = 10",
+                    l => l,
+                })
+                .collect::<Vec<_>>()
+                .join("\n");
+            let copy = tmp.path().join("fit_surge.toml");
+            std::fs::write(&copy, text).unwrap();
+            s = copy.to_string_lossy().into_owned();
+        }
         let mut args = vec!["run", s.as_str(), "--out", o.as_str()];
         if !budget.is_empty() {
             args.extend(["--budget", budget]);

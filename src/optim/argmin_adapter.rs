@@ -559,7 +559,18 @@ mod tests {
             100,
         )
         .unwrap();
-        let _ = nm.ask().unwrap();
-        drop(nm); // must not hang or panic
+        assert_eq!(nm.ask().unwrap().len(), 1);
+        // Dropping joins the solver thread, which is blocked waiting for an answer: it must
+        // return. Run it on a helper thread so a regression (a hang) fails here after a
+        // generous minute instead of hanging the test run.
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            drop(nm);
+            let _ = tx.send(());
+        });
+        assert!(
+            rx.recv_timeout(std::time::Duration::from_secs(60)).is_ok(),
+            "dropping a Nelder-Mead mid-run did not stop its solver thread"
+        );
     }
 }

@@ -94,18 +94,54 @@ const HOOK: &str = r#"<script>/* render-check hook */(function () {
 /// Injected just before `</body>`: counts what rendered, once the page has loaded.
 const COLLECTOR: &str = r#"<script>/* render-check collector */(function () {
   function collect() {
-    var r = { figures: 0, drawn: 0, images: 0, broken_images: 0, title: document.title,
+    var r = { figures: 0, drawn: 0, details: [], images: 0, broken_images: 0, title: document.title,
       console_errors: window.__renderCheckErrors || ['render-check: the hook script did not run'] };
     try {
       var some = Array.prototype.some;
       var figs = document.querySelectorAll('figure');
       r.figures = figs.length;
       for (var i = 0; i < figs.length; i++) {
-        var svg = some.call(figs[i].querySelectorAll('svg'), function (s) {
+        var d = { id: figs[i].id || '', texts: [], series: 0, marks: 0 };
+        var svgs = figs[i].querySelectorAll('svg');
+        for (var k = 0; k < svgs.length; k++) {
+          var s = svgs[k];
           var b = s.getBoundingClientRect();
-          return b.width > 0 && b.height > 0 &&
-            s.querySelector('path, polyline, polygon, line, rect, circle, ellipse') !== null;
-        });
+          if (!(b.width > 0 && b.height > 0)) { continue; }
+          var area = b.width * b.height;
+          var texts = s.querySelectorAll('text');
+          for (var t = 0; t < texts.length; t++) {
+            var tx = (texts[t].textContent || '').trim();
+            if (tx) { d.texts.push(tx); }
+          }
+          // A data series: a polyline or path through three or more distinct points that
+          // the browser actually lays out (axes, ticks and grid lines are two-point lines).
+          var lines = s.querySelectorAll('polyline, path, polygon');
+          for (var l = 0; l < lines.length; l++) {
+            var el = lines[l], pts = [];
+            if (el.tagName.toLowerCase() === 'path') {
+              var nums = (el.getAttribute('d') || '').match(/-?[0-9.]+(e-?[0-9]+)?/gi) || [];
+              for (var n = 0; n + 1 < nums.length; n += 2) { pts.push(nums[n] + ',' + nums[n + 1]); }
+            } else {
+              var ps = el.points;
+              for (var q = 0; ps && q < ps.numberOfItems; q++) {
+                var pt = ps.getItem(q); pts.push(pt.x + ',' + pt.y);
+              }
+            }
+            var distinct = {}, count = 0;
+            for (var m = 0; m < pts.length; m++) { if (!distinct[pts[m]]) { distinct[pts[m]] = 1; count++; } }
+            var bb = el.getBoundingClientRect();
+            if (count >= 3 && (bb.width > 0 || bb.height > 0)) { d.series++; }
+          }
+          // Marks: circles, and rectangles smaller than a tenth of the plot (a background
+          // or a plot frame is not a mark).
+          var shapes = s.querySelectorAll('circle, ellipse, rect');
+          for (var c = 0; c < shapes.length; c++) {
+            var sb = shapes[c].getBoundingClientRect();
+            if (sb.width * sb.height > 0 && sb.width * sb.height < area / 10) { d.marks++; }
+          }
+        }
+        r.details.push(d);
+        var svg = d.series > 0 || d.marks > 0;
         var img = some.call(figs[i].querySelectorAll('img'), function (m) {
           return m.complete && m.naturalWidth > 0;
         });
@@ -134,9 +170,13 @@ const COLLECTOR: &str = r#"<script>/* render-check collector */(function () {
 pub struct RenderCheck {
     /// `<figure>` elements.
     pub figures: usize,
-    /// Figures with an inline `<svg>` of non-zero size holding a shape (`path`, `polyline`,
-    /// `polygon`, `line`, `rect`, `circle` or `ellipse`), or with an `<img>` that loaded.
+    /// Figures that show data: an inline `<svg>` of non-zero size with a data series (a
+    /// polyline, path or polygon through three or more distinct points) or a mark (a circle,
+    /// or a rectangle smaller than a tenth of the plot: not its background or frame), or an
+    /// `<img>` that loaded. An empty chart (background, axes, labels) is not drawn.
     pub drawn: usize,
+    /// Per figure, in order: what its SVG shows.
+    pub details: Vec<FigureDetail>,
     /// `<img>` elements anywhere in the page.
     pub images: usize,
     /// Images that did not load (`!complete || naturalWidth == 0`).
@@ -148,7 +188,32 @@ pub struct RenderCheck {
     pub title: String,
 }
 
+/// What one figure's inline SVG shows, as laid out by the browser.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FigureDetail {
+    /// The figure's `id`.
+    pub id: String,
+    /// The text of every `<text>` element (axis labels, tick labels, legend entries, titles).
+    pub texts: Vec<String>,
+    /// Data series: polylines, paths and polygons through three or more distinct points.
+    pub series: usize,
+    /// Marks: circles and small rectangles.
+    pub marks: usize,
+}
+
+impl FigureDetail {
+    /// Whether some text element reads exactly `t` (trimmed).
+    pub fn has_text(&self, t: &str) -> bool {
+        self.texts.iter().any(|x| x == t)
+    }
+}
+
 impl RenderCheck {
+    /// The details of the figure with id `id`.
+    pub fn figure(&self, id: &str) -> Option<&FigureDetail> {
+        self.details.iter().find(|d| d.id == id)
+    }
+
     /// True when there is a figure, every figure drew, no image is broken and nothing was
     /// reported as an error.
     pub fn is_clean(&self) -> bool {
@@ -429,9 +494,40 @@ fn parse_result(json: &str) -> Result<RenderCheck, String> {
         .iter()
         .map(|e| e.as_str().map_or_else(|| e.to_string(), str::to_string))
         .collect();
+    let details = v
+        .get("details")
+        .and_then(serde_json::Value::as_array)
+        .ok_or("no `details`")?
+        .iter()
+        .map(|d| {
+            let n = |k: &str| {
+                d.get(k)
+                    .and_then(serde_json::Value::as_u64)
+                    .and_then(|n| usize::try_from(n).ok())
+                    .ok_or_else(|| format!("a figure without `{k}`"))
+            };
+            Ok(FigureDetail {
+                id: d
+                    .get("id")
+                    .and_then(serde_json::Value::as_str)
+                    .unwrap_or_default()
+                    .to_string(),
+                texts: d
+                    .get("texts")
+                    .and_then(serde_json::Value::as_array)
+                    .ok_or("a figure without `texts`")?
+                    .iter()
+                    .filter_map(|t| t.as_str().map(str::to_string))
+                    .collect(),
+                series: n("series")?,
+                marks: n("marks")?,
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
     Ok(RenderCheck {
         figures: count("figures")?,
         drawn: count("drawn")?,
+        details,
         images: count("images")?,
         broken_images: count("broken_images")?,
         console_errors,
