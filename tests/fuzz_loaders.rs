@@ -645,6 +645,7 @@ fn edge(around: f64) -> BoxedStrategy<f64> {
 }
 
 #[test]
+#[ignore = "slow tier: every manoeuvre at the edges of its durations (about 11 s)"]
 fn manoeuvres_at_the_edges_of_their_durations_run_or_fail_in_one_line() {
     let vehicles: Vec<(PathBuf, String)> = ["tendon", "propeller"]
         .iter()

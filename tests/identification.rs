@@ -61,6 +61,7 @@ fn fit_beta(dir: &Path, seed: u64, noise: f64) -> (f64, f64) {
 }
 
 #[test]
+#[ignore = "slow tier: repeated seeded fits (about 30 s)"]
 fn the_interval_covers_the_truth_in_about_95_percent_of_repetitions() {
     let tmp = tempfile::tempdir().unwrap();
     let reps = 60;
@@ -95,6 +96,7 @@ fn bin(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
+#[ignore = "slow tier: the shipped fit at its fine steps (about 25 s)"]
 fn fit_surge_writes_every_output_and_recovers_the_synthetic_truth() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("fit");

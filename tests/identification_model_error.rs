@@ -168,17 +168,19 @@ fn check_own_model(seeds: u64) {
 }
 
 #[test]
+#[ignore = "slow tier: ten seeded fits under model error (about 100 s)"]
 fn misfit_is_detected_and_the_headline_interval_covers_the_truth_under_model_error() {
     check_model_error(10);
 }
 
 #[test]
+#[ignore = "slow tier: five seeded fits (about 30 s)"]
 fn data_of_the_fitted_model_raise_no_misfit() {
     check_own_model(5);
 }
 
 #[test]
-#[ignore = "heavy: 40 seeds per case (15–25 minutes on 2 cores)"]
+#[ignore = "slow tier: 40 seeds per case"]
 fn coverage_under_model_error_over_40_seeds() {
     check_model_error(40);
     check_own_model(40);
@@ -189,7 +191,7 @@ fn coverage_under_model_error_over_40_seeds() {
 /// steps, seed 2026): it reports misfit, and its headline β interval, the jackknife's, is several
 /// times wider than the linearised one (which misses the truth by 10⁻⁴ here) and covers it.
 #[test]
-#[ignore = "heavy: the shipped study at its 1.25 / 6.25 ms steps (2–3 minutes)"]
+#[ignore = "slow tier: the shipped study at its 1.25 / 6.25 ms steps (2–3 minutes)"]
 fn fit_surge_on_data_from_a_softer_servo_reports_misfit_and_covers_beta() {
     let tmp = tempfile::tempdir().unwrap();
     let mut sets: Vec<String> = KEYS

@@ -13,6 +13,7 @@ use common::cli::{
 };
 
 #[test]
+#[ignore = "slow tier: five studies at reduced budgets, each run twice (about 20 s)"]
 fn every_example_study_runs_at_a_reduced_budget_and_its_best_design_simulates() {
     let tmp = tempfile::tempdir().unwrap();
     let cases = [
@@ -187,6 +188,7 @@ fn results_do_not_depend_on_the_thread_count() {
 }
 
 #[test]
+#[ignore = "slow tier: kills and resumes a study (about 15 s)"]
 fn a_killed_study_resumes_without_losing_or_repeating_evaluations() {
     let tmp = tempfile::tempdir().unwrap();
     let full = tmp.path().join("full");
@@ -497,4 +499,82 @@ fn a_suite_writes_an_index_of_its_member_studies() {
     );
     assert!(md.contains("`first/report.md`"), "{md}");
     assert!(out.join("index.html").is_file());
+}
+
+/// Every study file shipped in `studies/` (found by listing the folder, so a new one is
+/// included without a change here) parses and runs end to end at a tiny budget: one
+/// generation of an optimiser, four samples of a comparison's uncertain parameters, an
+/// identification with one start and a few iterations. Each writes its report.
+#[test]
+fn every_shipped_study_file_parses_and_runs_at_a_tiny_budget() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 15, "{names:?}");
+    std::fs::create_dir(tmp.path().join("studies")).unwrap();
+    std::os::unix::fs::symlink(dir.parent().unwrap().join("data"), tmp.path().join("data"))
+        .unwrap();
+    for name in &names {
+        let stem = name.trim_end_matches(".toml");
+        let text = std::fs::read_to_string(dir.join(name)).unwrap();
+        // Cheaper settings, each a whole-line edit of the shipped text (a missing line is no
+        // edit): identifications start once, iterate a little at the default steps and skip
+        // their profiles; uncertain designs take two samples.
+        let small: String = text
+            .lines()
+            .map(|l| {
+                let key = l.split('=').next().unwrap_or("").trim();
+                match key {
+                    "starts" => "starts = 1".to_string(),
+                    "refine" => "refine = 0".to_string(),
+                    "max_iterations" => "max_iterations = 3".to_string(),
+                    "profile" => String::new(),
+                    "samples" => "samples = 2".to_string(),
+                    "set" if l.contains("sim.dt_fast_s") => String::new(),
+                    _ => l.to_string(),
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        // The copies sit in a `studies` folder beside `data` (a link to the shipped data) and
+        // `reports`, as in a project `robosalmon init` makes: a next-test study finds its fit's
+        // finished output at `../reports/<fit>` (the fits sort before it) and its truth in
+        // `../data`.
+        let copy = tmp.path().join("studies").join(name);
+        std::fs::write(&copy, &small).unwrap();
+        let budget = match stem {
+            "motor_choice" => "96",
+            "hydro_sweep" => "16",
+            "pareto_speed_turning" => "40",
+            "pid_tuning" => "20",
+            s if s.starts_with("seed_comparison") || s == "robust_vs_nominal" => "4",
+            _ => "12",
+        };
+        let out = tmp.path().join("reports").join(stem);
+        let o = robosalmon(&[
+            "run",
+            &copy.to_string_lossy(),
+            "--budget",
+            budget,
+            "--out",
+            &out.to_string_lossy(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(
+            out.join("robosalmon-output.json").is_file(),
+            "{name}: no output marker"
+        );
+        let has_report = out.join("report.html").is_file() || out.join("index.md").is_file();
+        assert!(has_report, "{name}: no report");
+    }
 }
