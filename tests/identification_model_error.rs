@@ -5,8 +5,10 @@
 //! The check: misfit is detected in at least 90 % of the noise seeds, and the headline
 //! interval (the resampling one under misfit) covers the true β in at least 80 % of them.
 //! The same set-up on data of the fitted model itself raises no misfit and keeps the
-//! linearised interval as the headline. `cargo test --release -- --ignored` runs the heavier
-//! version with 40 seeds and prints the rates (docs/model.md §10.7).
+//! linearised interval as the headline. Both checks run over 40 seeds in the slow tier
+//! (`cargo test --release -- --ignored`, which CI runs), printing the rates the README's table
+//! quotes (docs/model.md §10.7); the fast tier has the cheaper identification tests of
+//! `tests/identification.rs`.
 
 use std::path::Path;
 
@@ -110,10 +112,18 @@ fn one(dir: &Path, vehicle: &VehicleConfig, seed: u64) -> Outcome {
 /// Rates over `seeds`: (misfit detected, headline covers per parameter, linearised covers
 /// per parameter, median width ratio per parameter), printed for the record.
 fn rates(label: &str, extra: &[&str], seeds: u64) -> (f64, [f64; 3], [f64; 3], [f64; 3]) {
+    use rayon::prelude::*;
     let tmp = tempfile::tempdir().unwrap();
     let vehicle = data_vehicle(extra);
+    // The seeds in parallel, each in its own folder (a fit alone keeps two cores about 80 %
+    // busy); each outcome depends on its seed only.
     let outcomes: Vec<Outcome> = (0..seeds)
-        .map(|s| one(tmp.path(), &vehicle, 500 + s))
+        .into_par_iter()
+        .map(|s| {
+            let dir = tmp.path().join(s.to_string());
+            std::fs::create_dir(&dir).unwrap();
+            one(&dir, &vehicle, 500 + s)
+        })
         .collect();
     let n = outcomes.len() as f64;
     let frac = |f: &dyn Fn(&Outcome) -> bool| outcomes.iter().filter(|o| f(o)).count() as f64 / n;
@@ -168,19 +178,7 @@ fn check_own_model(seeds: u64) {
 }
 
 #[test]
-#[ignore = "slow tier: ten seeded fits under model error (about 100 s)"]
-fn misfit_is_detected_and_the_headline_interval_covers_the_truth_under_model_error() {
-    check_model_error(10);
-}
-
-#[test]
-#[ignore = "slow tier: five seeded fits (about 30 s)"]
-fn data_of_the_fitted_model_raise_no_misfit() {
-    check_own_model(5);
-}
-
-#[test]
-#[ignore = "slow tier: 40 seeds per case"]
+#[ignore = "slow tier: 40 seeds per case (about 8 minutes on two cores)"]
 fn coverage_under_model_error_over_40_seeds() {
     check_model_error(40);
     check_own_model(40);

@@ -5,7 +5,8 @@
 //!   built-in data files and example studies), and must succeed. `cargo run --release -- ARGS`
 //!   runs this build's binary with ARGS; a `run` without `--budget` gets `--budget 6`, so
 //!   the long studies stay quick (their full runs are the README's measured results).
-//!   `cargo test --release` is this very test run and is not repeated.
+//!   `cargo test --release` (and its slow tier, `-- --ignored`) is this very test run and is
+//!   not repeated.
 //! - `sh mpi`: needs the `mpi` feature and `mpirun`; `tests/mpi.rs` runs those commands'
 //!   equivalents in CI, so here they are only required to name the binary and a shipped study.
 //! - `toml`: a whole file. A vehicle file (`kind = "tendon"` / `"propeller"`) must load
@@ -121,6 +122,8 @@ fn run_shell(cwd: &Path, b: &Block) {
                 robosalmon(cwd, &quick(cmd[4..].to_vec()), &what);
             }
             ["cargo", "test", "--release"] => {}
+            // The slow tier: this test is part of it.
+            ["cargo", "test", "--release", "--", "--ignored"] => {}
             _ => panic!("{what}: no rule to check `{}`", cmd.join(" ")),
         }
     }
