@@ -174,7 +174,7 @@ fn check_toml(cwd: &Path, b: &Block, n: usize) {
 }
 
 #[test]
-#[ignore = "slow tier: the README's commands at their real budgets (about 75 s)"]
+#[ignore = "slow tier: every command and snippet of the README, studies at budget 6 (about 75 s)"]
 fn every_command_and_snippet_of_the_readme_works() {
     let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
         .expect("README.md");
