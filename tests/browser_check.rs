@@ -4,8 +4,7 @@
 //! They need Debian's `chromium` package. Without it they skip with one line, unless
 //! `ROBOSALMON_REQUIRE_BROWSER=1` (set by `.ci/run`), which turns the skip into a failure.
 
-#[allow(dead_code)]
-mod common;
+use crate::common;
 
 use common::browser::{render_check, require_chromium, RenderCheck};
 

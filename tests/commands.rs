@@ -2,8 +2,7 @@
 //! --set`, `synth`'s default folder, and a copied binary that works with no data folder (the
 //! embedded defaults). Each bad input gives one error line, a non-zero exit and no output.
 
-#[allow(dead_code)] // not every test file uses every helper
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Command, Output};

@@ -3,8 +3,7 @@
 //! (study file → `DesignSpace` → `Assignment` → `VehicleSpec::build` → `evaluations.parquet`)
 //! loses nothing on the way.
 
-#[allow(dead_code)] // not every test file uses every helper
-mod common;
+use crate::common;
 
 use polars::prelude::*;
 use robosalmon::config::{Assignment, VehicleConfig, VehicleSpec};

@@ -3,8 +3,7 @@
 //! and one clear line for every bad input. Every case of the "Why" list is here; each
 //! checks that nothing is lost or overwritten, the exit status, and that stderr is one line.
 
-#[allow(dead_code)] // not every test file uses every helper
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

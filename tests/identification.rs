@@ -1,8 +1,7 @@
 //! Identification on synthetic data with known parameters: recovery within the 95 % intervals,
 //! intervals that narrow with less noise, and their coverage over seeded repetitions.
 
-#[allow(dead_code)] // not every test file uses every helper
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -7,8 +7,7 @@
 //! Every refusal is checked the same way: exit status 1, one line on stderr naming the way
 //! out, and the folder byte for byte as it was.
 
-#[allow(dead_code)] // not every test file uses every helper
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

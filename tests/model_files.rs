@@ -2,8 +2,7 @@
 //! range and a source and inside it, and the range check at work (warnings, `--strict`,
 //! calibrations that may not leave a range, overrides of the shared hull).
 
-#[allow(dead_code)] // not every test file uses every helper
-mod common;
+use crate::common;
 
 use std::path::Path;
 

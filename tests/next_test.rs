@@ -5,8 +5,7 @@
 //! fit folder or an unknown candidate key is one line naming the file and key.
 //! (The information update itself has its known-answer tests in `ident::next_test::information`.)
 
-#[allow(dead_code)] // not every test file uses every helper
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

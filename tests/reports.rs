@@ -2,8 +2,7 @@
 //! `compare`, the report of every study kind, `report DIR` rebuilding a report from the stored
 //! tables, and each report opened in headless Chromium (every figure drawn, no console error).
 
-#[allow(dead_code)] // not every test file uses every helper
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -1,8 +1,7 @@
 //! End-to-end tests of `robosalmon run`: every shipped example study at a reduced budget,
 //! thread-count determinism, resume after SIGKILL, and the bad-input errors.
 
-#[allow(dead_code)] // not every test file uses every helper
-mod common;
+use crate::common;
 
 use std::process::Stdio;
 use std::time::Duration;
