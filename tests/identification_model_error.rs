@@ -178,7 +178,7 @@ fn check_own_model(seeds: u64) {
 }
 
 #[test]
-#[ignore = "slow tier: 40 seeds per case (about 8 minutes on two cores)"]
+#[ignore = "slow tier: 40 seeds per case (about 70 s on two cores)"]
 fn coverage_under_model_error_over_40_seeds() {
     check_model_error(40);
     check_own_model(40);
@@ -187,9 +187,9 @@ fn coverage_under_model_error_over_40_seeds() {
 /// The shipped study itself, `studies/fit_surge.toml` unchanged but for its data path, on the
 /// softer-servo data made like the shipped runs (five 40 s runs at 20 Hz, 0.625 / 3.125 ms
 /// steps, seed 2026): it reports misfit, and its headline β interval, the jackknife's, is several
-/// times wider than the linearised one (which misses the truth by 10⁻⁴ here) and covers it.
+/// times wider than the linearised one (which misses the truth by 0.006 here) and covers it.
 #[test]
-#[ignore = "slow tier: the shipped study at its 1.25 / 6.25 ms steps (2–3 minutes)"]
+#[ignore = "slow tier: the shipped study at its 1.25 / 6.25 ms steps (about 10 s)"]
 fn fit_surge_on_data_from_a_softer_servo_reports_misfit_and_covers_beta() {
     let tmp = tempfile::tempdir().unwrap();
     let mut sets: Vec<String> = KEYS
@@ -216,8 +216,26 @@ fn fit_surge_on_data_from_a_softer_servo_reports_misfit_and_covers_beta() {
     .replace("tank_tests/surge_runs.csv", "runs.csv");
     let id = Identification::from_text(&tmp.path().join("fit_surge.toml"), &study).unwrap();
     let f = fit(&id).unwrap();
-    assert!(f.goodness.misfit, "{}", f.goodness.verdict);
     let h = f.headline[2].ci95;
+    let lb: Vec<f64> = f.goodness.blocks.iter().map(|b| b.ljung_box_z).collect();
+    // For the record (the README quotes these).
+    eprintln!(
+        "fit_surge on softer-servo data: χ²/ν {:.3}; hull C_D {:.4}, fin C_D {:.4}, β {:.4} ± {:.4} (linearised), headline {} [{:.4}, {:.4}]; Ljung–Box z {:.1}–{:.1}; {} evaluations in {:.1} s; {}",
+        f.goodness.reduced_chi2,
+        f.best.theta[0],
+        f.best.theta[1],
+        f.best.theta[2],
+        f.uncertainty.ci95[2],
+        f.headline[2].kind,
+        h[0],
+        h[1],
+        lb.iter().copied().fold(f64::INFINITY, f64::min),
+        lb.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        f.evaluations,
+        f.wall_s,
+        f.goodness.verdict
+    );
+    assert!(f.goodness.misfit, "{}", f.goodness.verdict);
     assert!((h[0]..=h[1]).contains(&TRUTH[2]), "β headline {h:?}");
     assert!(h[1] - h[0] > 3.0 * 2.0 * f.uncertainty.ci95[2], "{h:?}");
     assert!(f.headline[2].kind.starts_with("jackknife"));

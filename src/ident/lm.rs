@@ -29,8 +29,22 @@ pub struct LmResult {
     pub jacobian: DMatrix<f64>,
 }
 
+/// Whether a parameter at unit-box coordinate `z` with cost gradient `g` is held on its bound
+/// for a step: it sits on a bound and the descent direction −g points out of the box.
+fn held_on_bound(z: f64, g: f64) -> bool {
+    (z <= 0.0 && g > 0.0) || (z >= 1.0 && g < 0.0)
+}
+
 /// Bounded Levenberg–Marquardt on `f` over the box `[lo, hi]` (see the module docs). `fixed`
 /// marks parameters held at their start value (profiles).
+///
+/// Bounds by an active set (the variables at a bound whose gradient points outward, as in the
+/// gradient projection method of Nocedal & Wright 2006, §16.7) and projection (the projected
+/// Levenberg–Marquardt method of Kanzow, Yamashita & Fukushima 2004): a parameter on a bound whose descent direction points out of the box is
+/// held there for the step, which the others then take on their own; a step that would leave
+/// the box is projected back onto it. Without the active set, the step of a pair of
+/// correlated parameters, one of them on its bound, is computed as if both moved, then cut to
+/// the box: it is no longer a descent step, the damping rises, and the method crawls.
 ///
 /// # Errors
 /// The residuals fail at the start.
@@ -94,20 +108,28 @@ pub fn levenberg_marquardt(
         let rv = DVector::from_column_slice(&r);
         let jtj = jm.transpose() * &jm;
         let g = jm.transpose() * rv;
+        // The active set: a parameter on a bound whose descent direction (−g) points out of
+        // the box is held there for this step, with the fixed ones.
+        let held: Vec<bool> = (0..p)
+            .map(|i| fixed[i] || held_on_bound(z[i], g[i]))
+            .collect();
+        if held.iter().all(|&h| h) {
+            // Every free parameter is on a bound with the descent pointing out: a stationary
+            // point of the bounded problem.
+            break;
+        }
         let mut improved = false;
         for _ in 0..10 {
             let mut a = jtj.clone();
             for i in 0..p {
                 a[(i, i)] += lambda * jtj[(i, i)].max(1e-12);
-                if fixed[i] {
-                    a[(i, i)] = 1.0;
-                }
             }
             let mut rhs = -g.clone();
-            for i in 0..p {
-                if fixed[i] {
-                    rhs[i] = 0.0;
-                }
+            for i in (0..p).filter(|&i| held[i]) {
+                a.row_mut(i).fill(0.0);
+                a.column_mut(i).fill(0.0);
+                a[(i, i)] = 1.0;
+                rhs[i] = 0.0;
             }
             let Some(step) = a.lu().solve(&rhs) else {
                 lambda *= 10.0;
@@ -157,4 +179,61 @@ pub fn levenberg_marquardt(
         residuals: r,
         jacobian: jp,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// Linear residuals r = A θ − b with two strongly correlated columns (as hull and fin drag
+    /// in forward runs), whose unconstrained optimum θ = (1.5, 0.5) lies outside the box
+    /// [0, 1]²: the bounded optimum holds θ₀ on its upper bound 1 and, in closed form,
+    /// θ₁ = a₁ᵀ(b − a₀) / a₁ᵀa₁ (a₀, a₁ the columns).
+    fn correlated() -> (DMatrix<f64>, DVector<f64>, [f64; 2]) {
+        let a = DMatrix::from_row_slice(4, 2, &[1.0, 0.9, 1.0, 1.1, 1.0, 0.95, 1.0, 1.05]);
+        let b = &a * DVector::from_column_slice(&[1.5, 0.5]);
+        let a0 = a.column(0).into_owned();
+        let a1 = a.column(1).into_owned();
+        let t1 = a1.dot(&(&b - &a0)) / a1.dot(&a1);
+        (a, b, [1.0, t1])
+    }
+
+    #[test]
+    fn a_correlated_pair_with_one_on_its_bound_reaches_the_bounded_optimum_in_few_iterations() {
+        let (a, b, want) = correlated();
+        let f = |th: &[f64]| -> Result<Vec<f64>, String> {
+            let r = &a * DVector::from_column_slice(th) - &b;
+            Ok(r.iter().copied().collect())
+        };
+        let lm = levenberg_marquardt(&f, &[0.2, 0.2], &[0.0, 0.0], &[1.0, 1.0], &[false; 2], 60)
+            .unwrap();
+        // The closed form to 1e-9 (the residuals are linear: no step error).
+        assert_relative_eq!(lm.theta[0], want[0], epsilon = 1e-9);
+        assert_relative_eq!(lm.theta[1], want[1], epsilon = 1e-9);
+        // A projected step without the active set crawls here (θ₁ still 4e-4
+        // off); with it the bound is found and the rest is one linear solve.
+        assert!(lm.iterations <= 10, "{} iterations", lm.iterations);
+    }
+
+    #[test]
+    fn a_parameter_on_a_bound_is_released_when_the_descent_points_inward() {
+        // The start sits on the lower bound of θ₀, but the optimum (0.3, 0.6) is inside.
+        let f = |th: &[f64]| -> Result<Vec<f64>, String> {
+            Ok(vec![th[0] - 0.3, th[1] - 0.6, 0.5 * (th[0] + th[1]) - 0.45])
+        };
+        let lm = levenberg_marquardt(&f, &[0.0, 1.0], &[0.0, 0.0], &[1.0, 1.0], &[false; 2], 60)
+            .unwrap();
+        assert_relative_eq!(lm.theta[0], 0.3, epsilon = 1e-8);
+        assert_relative_eq!(lm.theta[1], 0.6, epsilon = 1e-8);
+    }
+
+    #[test]
+    fn held_on_bound_only_where_the_descent_leaves_the_box() {
+        assert!(held_on_bound(0.0, 1.0));
+        assert!(!held_on_bound(0.0, -1.0));
+        assert!(held_on_bound(1.0, -1.0));
+        assert!(!held_on_bound(1.0, 1.0));
+        assert!(!held_on_bound(0.5, 1.0));
+    }
 }

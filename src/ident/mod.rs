@@ -9,8 +9,9 @@
 //! **Method.** Starts: the initial design plus a seeded Latin hypercube, evaluated in parallel
 //! through the studies' evaluator. The best `refine` starts are polished by a bounded
 //! Levenberg–Marquardt (Moré 1978) in unit-box coordinates, the Jacobian by forward
-//! differences with the p + 1 simulations of each iteration run in parallel; a step that
-//! leaves the box is projected back onto it. argmin offers Gauss-Newton but neither bounds nor
+//! differences with the p + 1 simulations of each iteration run in parallel; a parameter on a
+//! bound whose descent direction points out of the box is held there for the step (the active
+//! set), and a step that leaves the box is projected back onto it. argmin offers Gauss-Newton but neither bounds nor
 //! Levenberg–Marquardt, hence our own (small, tested) implementation.
 //!
 //! **Uncertainty** (as lmfit): s² = 2·cost/(N − p), Cov = s² (JᵀJ)⁻¹ at the optimum in physical
