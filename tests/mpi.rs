@@ -98,19 +98,28 @@ fn every_study_kind_on_three_ranks_equals_the_single_process_run() {
         let s = summary(&three);
         assert_eq!(s["evaluations"], budget.parse::<u64>().unwrap());
     }
-    // Identification: the multi-start on the workers, the refinement on rank 0.
+    // Identification: the multi-start on the workers, the refinement on rank 0. The shipped
+    // `fit_surge` with its six starts (what the workers share) and a shorter refinement: one
+    // Levenberg–Marquardt run of at most 5 iterations and no profile, which is rank 0's work.
+    let text = std::fs::read_to_string(study("fit_surge")).unwrap();
+    let cheap: String = text
+        .lines()
+        .map(|l| match l {
+            "refine = 2" => "refine = 1",
+            "max_iterations = 60" => "max_iterations = 5",
+            l if l.starts_with("profile = ") => "profile = []",
+            l => l,
+        })
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert!(cheap.contains("max_iterations = 5") && cheap.contains("profile = []"));
+    let fit = tmp.path().join("fit_surge.toml");
+    std::fs::write(&fit, cheap).unwrap();
+    let fit = fit.to_string_lossy();
     let one = tmp.path().join("fit-1");
     let three = tmp.path().join("fit-3");
-    run_ok(&["run", &study("fit_surge"), "--out", &one.to_string_lossy()]);
-    mpirun_ok(
-        3,
-        &[
-            "run",
-            &study("fit_surge"),
-            "--out",
-            &three.to_string_lossy(),
-        ],
-    );
+    run_ok(&["run", &fit, "--out", &one.to_string_lossy()]);
+    mpirun_ok(3, &["run", &fit, "--out", &three.to_string_lossy()]);
     let (a, b) = (summary(&one), summary(&three));
     assert_eq!(a["parameters"], b["parameters"]);
     assert_eq!(a["start_costs"], b["start_costs"]);
