@@ -149,8 +149,10 @@ fn val_remus100_zigzag_overshoots() {
 #[test]
 fn val_remus100_the_shipped_steps_are_converged() {
     // Halving both steps moves the turning circle's metrics by less than 10⁻⁵ (measured:
-    // 7·10⁻¹³ and 7·10⁻⁸) and the zig-zag's overshoots by less than 0.1 % (measured: 0.075 % and
-    // 0.060 %): each tolerance is ten times the largest measured change or more.
+    // 7·10⁻¹³ and 7·10⁻⁸, so the tolerance is over a hundred times the change) and the zig-zag's
+    // overshoots by less than 0.1 % (measured: 0.075 % and 0.060 %: the overshoot's own step
+    // error at the shipped steps, which this tolerance bounds with a margin of 1.3, so that a
+    // coarser default step or a first-order coupling fails here).
     let base = vehicle("remus100_fossen.toml", &[]);
     let fine = vehicle(
         "remus100_fossen.toml",
