@@ -336,3 +336,45 @@ fn a_bad_propeller_table_names_row_and_column() {
     let o = robosalmon(&simulate_args(file.to_str().unwrap(), "surge", &out, &[]));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// A command line clap refuses: exit status 2 and one stderr line.
+fn refused_line(args: &[&str]) -> String {
+    let o = robosalmon(&args.iter().map(|a| (*a).to_string()).collect::<Vec<_>>());
+    assert_eq!(o.status.code(), Some(2), "{args:?}");
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    err.trim_end().to_string()
+}
+
+#[test]
+fn a_refused_command_line_keeps_the_valid_values_the_suggestion_and_the_missing_names() {
+    // The valid values and clap's suggestion survive the one-line form.
+    let e = refused_line(&["simulate", "--vehicle", "tendon", "--maneuver", "turning"]);
+    assert!(e.starts_with("error: invalid value 'turning'"), "{e}");
+    assert!(
+        e.contains("[possible values: step, surge, turn, zigzag]"),
+        "{e}"
+    );
+    assert!(e.contains("tip: a similar value exists: 'turn'"), "{e}");
+    // The missing argument is named, not an empty list.
+    let e = refused_line(&["simulate", "--maneuver", "turn"]);
+    assert!(e.contains("not provided: --vehicle <VEHICLE>"), "{e}");
+    let e = refused_line(&["run"]);
+    assert!(e.contains("not provided: <STUDY>"), "{e}");
+    // A misspelt command gets its suggestion; every refusal points to --help once.
+    let e = refused_line(&["simulat"]);
+    assert!(
+        e.contains("tip: a similar subcommand exists: 'simulate'"),
+        "{e}"
+    );
+    for e in [e, refused_line(&["run", "s.toml", "--jobs", "abc"])] {
+        assert!(
+            e.ends_with(" (see --help)") && e.matches("--help").count() == 1,
+            "{e}"
+        );
+        assert!(
+            !e.contains("Usage:") && !e.contains("For more information"),
+            "{e}"
+        );
+    }
+}

@@ -168,8 +168,9 @@ pub fn one_line(e: &anyhow::Error) -> String {
 }
 
 /// Tells the user why the command line was refused and returns the exit code: help and
-/// version are printed in full (exit 0); anything else is clap's first line, without its
-/// usage block (exit 2).
+/// version are printed in full (exit 0); anything else is clap's message as one line (its
+/// valid values, its suggestion and the missing arguments' names kept; the usage block and
+/// the pointer to `--help` replaced by "(see --help)"), exit 2.
 pub fn refused(e: &clap::Error) -> u8 {
     use clap::error::ErrorKind;
     if matches!(
@@ -181,19 +182,38 @@ pub fn refused(e: &clap::Error) -> u8 {
         let _ = e.print();
         return if e.use_stderr() { 2 } else { 0 };
     }
-    let text = e.render().to_string();
-    let first = text
-        .lines()
-        .find(|l| !l.trim().is_empty())
-        .unwrap_or("error");
-    let first = if first.starts_with("error:") {
-        first.to_string()
-    } else {
-        format!("error: {first}")
-    };
+    let message = clap_message(&e.render().to_string());
     eprintln!(
         "{}",
-        robosalmon::error::one_line(&format!("{first} (see --help)"))
+        robosalmon::error::one_line(&format!("{message} (see --help)"))
     );
     2
+}
+
+/// Clap's rendered error as one line: every line before the usage block, trimmed; a line
+/// that continues the one before (after a colon, or a bracketed list) joined with a space,
+/// the others (a tip) with "; ". Starts with "error: ".
+fn clap_message(text: &str) -> String {
+    let mut out = String::new();
+    for line in text.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        if line.starts_with("Usage:") || line.starts_with("For more information") {
+            break;
+        }
+        if !out.is_empty() {
+            out.push_str(if out.ends_with(':') || line.starts_with('[') {
+                " "
+            } else {
+                "; "
+            });
+        }
+        out.push_str(line);
+    }
+    if out.is_empty() {
+        out.push_str("error");
+    }
+    if out.starts_with("error:") {
+        out
+    } else {
+        format!("error: {out}")
+    }
 }
