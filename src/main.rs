@@ -38,7 +38,7 @@ enum Cmd {
         /// The manoeuvre to simulate.
         #[arg(long, value_enum)]
         maneuver: Maneuver,
-        /// Override a value of the vehicle file: `--set hull.mass_kg=7.5` (repeatable).
+        /// Override a value of the vehicle file: `--set hull.semi_major_m=0.33` (repeatable).
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         sets: Vec<String>,
         /// Output folder (default `reports/simulate-<vehicle>-<maneuver>/`).
@@ -115,7 +115,7 @@ enum Cmd {
         #[arg(long)]
         seed_reference: bool,
         /// Override a value of every vehicle that has the key, as a comparison file's `set`:
-        /// `--set hull.mass_kg=7.5` (repeatable).
+        /// `--set hull.semi_major_m=0.33` (repeatable).
         #[arg(long = "set", value_name = "KEY.PATH=VALUE")]
         sets: Vec<String>,
         /// Output folder (default `reports/compare-<stems>/`).

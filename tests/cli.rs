@@ -248,7 +248,7 @@ fn non_physical_values_name_the_key_and_value() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     for (set, key, value) in [
-        ("hull.mass_kg=-7", "hull.mass_kg", "-7"),
+        ("hull.ballast_kg=-8", "hull.ballast_kg", "-8"),
         ("hull.semi_major_m=0", "hull.semi_major_m", "0"),
         ("tail.fin_span_m=0.9", "tail.fin_span_m", "0.9"),
         ("sim.dt_vehicle_s=0.0123", "sim.dt_vehicle_s", "0.0123"),
@@ -377,4 +377,47 @@ fn a_refused_command_line_keeps_the_valid_values_the_suggestion_and_the_missing_
             "{e}"
         );
     }
+}
+
+#[test]
+fn a_derived_value_cannot_be_set_and_the_refusal_names_its_inputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    for key in ["hull.mass_kg", "hull.net_buoyancy_n"] {
+        let err = fails(
+            &simulate_args("tendon", "step", &out, &[&format!("{key}=7.5")]),
+            &out,
+        );
+        assert!(err.contains(&format!("`{key}` is derived")), "{err}");
+        assert!(
+            err.contains("`hull.semi_major_m`")
+                && err.contains("`environment.water_density_kg_m3`"),
+            "{err}"
+        );
+    }
+    // What it derives from can be set, and the mass follows (listed by `keys`).
+    let keys = robosalmon(&[
+        "keys".into(),
+        "tendon".into(),
+        "--set".into(),
+        "hull.ballast_kg=0.1".into(),
+        "--format".into(),
+        "tsv".into(),
+    ]);
+    assert!(keys.status.success());
+    let tsv = String::from_utf8(keys.stdout).unwrap();
+    let value = |k: &str| -> f64 {
+        tsv.lines()
+            .find(|l| l.starts_with(&format!("{k}\t")))
+            .and_then(|l| l.split('\t').nth(1))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{k} in {tsv}"))
+    };
+    let displaced = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.30 * 0.075 * 0.075;
+    approx::assert_relative_eq!(value("hull.mass_kg"), displaced + 0.1, max_relative = 1e-12);
+    approx::assert_relative_eq!(
+        value("hull.net_buoyancy_n"),
+        -0.1 * 9.81,
+        max_relative = 1e-9
+    );
 }

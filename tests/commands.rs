@@ -109,9 +109,25 @@ fn keys_lists_value_unit_tag_range_and_where_each_is_written() {
     assert!(arm[6].starts_with("tendon.toml:"), "{arm:?}");
     assert_eq!(&row("tendon.offset_m")[1..3], ["0.03", "m"]);
     assert!(row("tendon.offset_m").contains(&"--set"));
-    assert!(row("hull.mass_kg")
+    assert!(row("hull.ballast_kg")
         .iter()
         .any(|c| c.starts_with("robosalmon.toml:")));
+    // The derived mass and net buoyancy are listed with what they derive from.
+    let mass = row("hull.mass_kg");
+    assert_eq!(&mass[2..4], ["kg", "D"], "{mass:?}");
+    let displaced = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.30 * 0.075 * 0.075;
+    approx::assert_relative_eq!(
+        mass[1].parse::<f64>().unwrap(),
+        displaced,
+        max_relative = 1e-12
+    );
+    assert!(out.lines().any(|l| l.starts_with("hull.mass_kg")
+        && l.contains("derived from hull.semi_major_m, hull.semi_minor_m, hull.ballast_kg, environment.water_density_kg_m3")), "{out}");
+    let net = row("hull.net_buoyancy_n");
+    assert_eq!(
+        (net[1].parse::<f64>().unwrap(), &net[2..4]),
+        (0.0, &["N", "D"][..])
+    );
     // Keys the file leaves to the program's default say so.
     assert!(out.lines().any(|l| l.ends_with(" default")), "{out}");
     let tsv = run_ok(&["keys", "propeller", "--format", "tsv"]);

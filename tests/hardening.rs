@@ -816,7 +816,7 @@ fn every_vehicle_file_any_command_writes_loads_again() {
     };
     for v in ["tendon", "propeller"] {
         let out = d.join(format!("sim-{v}"));
-        ok(&simulate(v, "step", &out, &[QUICK, "hull.mass_kg=7.2"]));
+        ok(&simulate(v, "step", &out, &[QUICK, "hull.ballast_kg=0.05"]));
         load(out.join("vehicle.toml"));
     }
     let out = d.join("cmp");

@@ -6,6 +6,9 @@
 //!   would expose a wrong Coriolis matrix such as the Seed's printed eq. 6.
 //! * M is symmetric positive definite for every valid design.
 //! * A mirrored steer gives a mirrored turn; a centred tail gives no mean yaw drift.
+//! * The hull's mass is derived from its semi-axes, its ballast and the water: a longer hull
+//!   moves the mass, the inertia and the buoyancy together and stays neutrally buoyant; a
+//!   weighed mass replaces the derivation and is reported beyond 1 %.
 
 use approx::assert_relative_eq;
 use robosalmon::config::{Model, VehicleConfig};
@@ -41,9 +44,10 @@ fn mean_over(traj: &Trajectory, from_s: f64, f: impl Fn(usize) -> f64) -> f64 {
 #[test]
 fn no_input_gives_no_motion() {
     for name in ["tendon", "propeller"] {
-        // Exactly neutral buoyancy, so that g(η) vanishes identically at rest.
-        let mass = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.30 * 0.075 * 0.075;
-        let cfg = load(name, &[&format!("hull.mass_kg={mass}")]);
+        // The shipped vehicles as they are: their mass is derived from the hull's displaced
+        // water, so g(η) vanishes identically at rest (before, the stated 7.069 kg left
+        // 4 mN of net weight and this test had to set an exact mass).
+        let cfg = load(name, &[]);
         let traj = run(&cfg, 20.0, Input::default());
         for i in 0..traj.len() {
             // No force anywhere: the state must stay at zero up to round-off.
@@ -75,8 +79,8 @@ fn undamped_hull_conserves_kinetic_energy() {
     };
     let mut p = v.hull.p;
     p.cg_below_cb_m = 0.0;
-    let mass = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * p.semi_major_m * p.semi_minor_m.powi(2);
-    p.mass_kg = mass;
+    // The mass is the derived, neutral one (no weighed mass in the shipped hull).
+    assert_eq!(p.mass_kg, None);
     let strips = robosalmon::model::tendon_vehicle::tail_strips(
         &v.p.tail,
         v.p.thrust.lighthill_beta,
@@ -188,4 +192,63 @@ fn centred_tail_gives_no_mean_yaw_drift() {
         unreachable!()
     };
     assert!(v.oscillation_period_s(1.0).is_some());
+}
+
+/// ρ·(4/3)πab² of the shipped hull's minor semi-axis 0.075 m in fresh water (kg).
+fn displaced_kg(semi_major_m: f64) -> f64 {
+    1000.0 * 4.0 / 3.0 * std::f64::consts::PI * semi_major_m * 0.075 * 0.075
+}
+
+#[test]
+fn a_longer_hull_moves_its_mass_inertia_and_buoyancy_together_and_stays_neutral() {
+    let base = load("tendon", &[]);
+    let long = load("tendon", &["hull.semi_major_m=0.33"]);
+    for (cfg, a) in [(&base, 0.30), (&long, 0.33)] {
+        let h = cfg.model.hull();
+        assert_relative_eq!(h.mass_kg, displaced_kg(a), max_relative = 1e-12);
+        assert_relative_eq!(h.M_rb[(0, 0)], h.mass_kg, max_relative = 1e-15);
+        assert!(h.net_buoyancy_n().abs() < 1e-12, "{}", h.net_buoyancy_n());
+    }
+    // Roll inertia (2/5) m b² + m z_g² about the CO: ∝ m at a fixed b and z_g, so 10 % more.
+    let (hb, hl) = (base.model.hull(), long.model.hull());
+    assert_relative_eq!(hl.M_rb[(3, 3)] / hb.M_rb[(3, 3)], 1.1, max_relative = 1e-12);
+    // And the run: with the mass stated (7.069 kg) the longer hull displaced 0.78 kg more
+    // water than it weighed and rose 29.5 m in the 60 s forward run; now it ends within
+    // 0.1 m of the shipped hull's depth (both about 0.36 m up, the tail's pitch trim).
+    let depth = |cfg: &VehicleConfig| {
+        let (_, traj) = cfg.run(robosalmon::maneuver::Maneuver::Surge).unwrap();
+        traj.eta.last().unwrap()[2]
+    };
+    let (zb, zl) = (depth(&base), depth(&long));
+    assert!((zl - zb).abs() < 0.1, "depth {zl} m against {zb} m");
+}
+
+#[test]
+fn a_weighed_mass_replaces_the_derived_one_and_beyond_one_percent_is_reported() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The resolved vehicle holds the hull inline: a weighed mass is one more line in it.
+    let text = load("tendon", &[]).resolved_toml();
+    assert!(text.contains("[hull]\n"), "{text}");
+    let weighed = |m: f64| {
+        let t = text.replacen("[hull]\n", &format!("[hull]\nmass_kg = {m}\n"), 1);
+        VehicleConfig::from_text(&tmp.path().join("v.toml"), &t, &[]).unwrap()
+    };
+    let displaced = displaced_kg(0.30);
+    // 0.45 % above the derived mass: within what a scale and the semi-axes explain.
+    let close = weighed(7.1);
+    assert_relative_eq!(close.model.hull().mass_kg, 7.1, max_relative = 1e-15);
+    assert!(close.warnings.is_empty(), "{:?}", close.warnings);
+    // 6.1 % above it: used, and reported with its net buoyancy (the vehicle sinks).
+    let heavy = weighed(7.5);
+    let h = heavy.model.hull();
+    assert_relative_eq!(h.mass_kg, 7.5, max_relative = 1e-15);
+    let net = (displaced - 7.5) * robosalmon::math::G_M_S2;
+    assert_relative_eq!(h.net_buoyancy_n(), net, max_relative = 1e-12);
+    let w = heavy.warnings.join("\n");
+    assert_eq!(heavy.warnings.len(), 1, "{w}");
+    assert!(
+        w.contains("`hull.mass_kg` = 7.5 kg (weighed) is +6.1 %")
+            && w.contains(&format!("{net:+.2} N")),
+        "{w}"
+    );
 }

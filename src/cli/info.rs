@@ -89,6 +89,7 @@ pub fn keys(vehicle: &str, sets: &[String], format: Format, strict: bool) -> any
                 ),
                 Stated::Design => "--set".into(),
                 Stated::Default => "default".into(),
+                Stated::Derived { from } => format!("derived from {}", from.join(", ")),
             };
             vec![
                 k.key.clone(),

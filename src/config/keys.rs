@@ -20,6 +20,68 @@ pub enum Stated {
     Design,
     /// Not written: the program's default for it.
     Default,
+    /// Not a key of the file: computed when the vehicle is built from the keys named here.
+    Derived {
+        /// The keys it is computed from.
+        from: &'static [&'static str],
+    },
+}
+
+/// A value computed when a vehicle is built, never stated beside what it derives from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DerivedValue {
+    /// Its key path.
+    pub key: &'static str,
+    /// The keys it is computed from.
+    pub from: &'static [&'static str],
+    /// How, with its source (what `keys` shows).
+    pub how: &'static str,
+    /// The formula, short (what a refusal shows), and what else may stand in for it.
+    pub formula: &'static str,
+}
+
+/// The derived values of a spheroid hull (docs/model.md §3.1).
+pub const DERIVED: &[DerivedValue] = &[
+    DerivedValue {
+        key: "hull.mass_kg",
+        from: &[
+            "hull.semi_major_m",
+            "hull.semi_minor_m",
+            "hull.ballast_kg",
+            "environment.water_density_kg_m3",
+        ],
+        how: "ρ·(4/3)πab² + ballast: the displaced water plus the ballast (Archimedes); a weighed `mass_kg` in the hull file replaces it",
+        formula: "ρ·(4/3)πab² + ballast: set one of those, or write a weighed `mass_kg` in the hull file",
+    },
+    DerivedValue {
+        key: "hull.net_buoyancy_n",
+        from: &[
+            "hull.semi_major_m",
+            "hull.semi_minor_m",
+            "hull.ballast_kg",
+            "environment.water_density_kg_m3",
+        ],
+        how: "B − W = (ρ·(4/3)πab² − m)·g, the mass derived or weighed: 0 when neutrally buoyant, > 0 when the vehicle rises",
+        formula: "(ρ·(4/3)πab² − m)·g, −g·ballast without a weighed mass: set one of those",
+    },
+];
+
+/// The derived value a key names, if it is one.
+#[must_use]
+pub fn derived(key: &str) -> Option<&'static DerivedValue> {
+    DERIVED.iter().find(|d| d.key == key)
+}
+
+/// Why a derived value cannot be set, in one line naming what it derives from.
+#[must_use]
+pub fn derived_refusal(d: &DerivedValue) -> String {
+    let from: Vec<String> = d.from.iter().map(|k| format!("`{k}`")).collect();
+    format!(
+        "`{}` is derived from {} as {}",
+        d.key,
+        from.join(", "),
+        d.formula
+    )
 }
 
 /// One key of a vehicle.
@@ -48,8 +110,9 @@ impl VehicleSpec {
     /// # Errors
     /// As [`VehicleSpec::with`], for a design the vehicle refuses.
     pub fn keys(&self, design: &[Assignment]) -> Result<Vec<Key>, crate::error::LoadError> {
-        let spec = self.with(design)?;
-        Ok(super::leaves(spec.tree())
+        let built = self.build(design)?;
+        let spec = &built.spec;
+        let mut keys: Vec<Key> = super::leaves(spec.tree())
             .into_iter()
             .filter(|(key, _)| key != "kind")
             .map(|(key, value)| {
@@ -79,7 +142,32 @@ impl VehicleSpec {
                     stated,
                 }
             })
-            .collect())
+            .collect();
+        // The derived values of a spheroid hull (a coefficient hull states its mass and
+        // buoyancy), unless the file states a weighed mass.
+        if spec.value("hull.semi_major_m").is_some() {
+            let hull = built.model.hull();
+            for d in DERIVED {
+                if spec.value(d.key).is_some() {
+                    continue;
+                }
+                let value = match d.key {
+                    "hull.mass_kg" => hull.mass_kg,
+                    _ => hull.net_buoyancy_n(),
+                };
+                keys.push(Key {
+                    key: d.key.to_string(),
+                    value: toml::Value::Float(value),
+                    unit: crate::names::unit(d.key),
+                    tag: Some(Tag::Derived),
+                    range: None,
+                    source: d.how.to_string(),
+                    stated: Stated::Derived { from: d.from },
+                });
+            }
+            keys.sort_by(|a, b| a.key.cmp(&b.key));
+        }
+        Ok(keys)
     }
 }
 
@@ -99,8 +187,20 @@ mod tests {
         assert_eq!(arm.range, Some((0.010, 0.025)));
         assert!(matches!(&arm.stated, Stated::File { path, .. } if path.ends_with("tendon.toml")));
         assert!(
-            matches!(&get("hull.mass_kg").stated, Stated::File { path, .. } if path.ends_with("robosalmon.toml"))
+            matches!(&get("hull.ballast_kg").stated, Stated::File { path, .. } if path.ends_with("robosalmon.toml"))
         );
+        // The mass is derived, from the semi-axes, the ballast and the water.
+        let mass = get("hull.mass_kg");
+        assert_eq!(mass.tag, Some(Tag::Derived));
+        assert!(
+            matches!(mass.stated, Stated::Derived { from } if from.contains(&"hull.semi_minor_m"))
+        );
+        let want = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.30 * 0.075 * 0.075;
+        assert!(
+            (mass.value.as_float().unwrap() - want).abs() < 1e-12,
+            "{mass:?}"
+        );
+        assert_eq!(get("hull.net_buoyancy_n").value.as_float(), Some(0.0));
         assert_eq!(get("tendon.offset_m").stated, Stated::Design);
         assert_eq!(get("tendon.offset_m").value, toml::Value::Float(0.03));
         assert!(keys.iter().any(|k| k.stated == Stated::Default));

@@ -231,6 +231,19 @@ pub enum Model {
     Auv(Box<Auv>),
 }
 
+impl Model {
+    /// The built hull (mass, buoyancy, mass matrices) of any kind of vehicle.
+    #[must_use]
+    pub fn hull(&self) -> &crate::model::hull::Hull {
+        use crate::model::vehicle::Vehicle as _;
+        match self {
+            Model::Tendon(v) => v.hull(),
+            Model::Propeller(v) => v.hull(),
+            Model::Auv(v) => v.hull(),
+        }
+    }
+}
+
 /// A vehicle file as parsed, of either kind: the typed form of the resolved file.
 #[derive(Debug, Clone, PartialEq)]
 pub enum VehicleFile {

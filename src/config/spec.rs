@@ -336,6 +336,9 @@ impl VehicleSpec {
         for (i, part) in parts.iter().enumerate() {
             let here = parts[..=i].join(".");
             let Some(v) = table.get(*part) else {
+                if let Some(d) = super::keys::derived(key) {
+                    return Err(super::keys::derived_refusal(d));
+                }
                 let leaves = super::leaves(&self.tree);
                 let near = crate::names::closest(key, leaves.iter().map(|(k, _)| k.as_str()));
                 let path = self.path();
@@ -513,10 +516,11 @@ impl VehicleSpec {
         };
         sim.substeps().map_err(invalid)?;
         maneuvers.check_work(&sim).map_err(invalid)?;
-        let warnings = provenance::violations(&sh.annotations, &tree)
+        let mut warnings: Vec<String> = provenance::violations(&sh.annotations, &tree)
             .iter()
             .map(ToString::to_string)
             .collect();
+        warnings.extend(model.hull().weighed_mass_warning());
         Ok(VehicleConfig {
             path: sh.path.clone(),
             name,

@@ -168,6 +168,6 @@ pub trait Vehicle: Sync {
     }
     /// Vehicle mass (kg), for the cost of transport.
     fn mass_kg(&self) -> f64 {
-        self.hull().p.mass_kg
+        self.hull().mass_kg
     }
 }

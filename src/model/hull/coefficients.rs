@@ -351,7 +351,8 @@ impl Hull {
         let p = HullParams {
             semi_major_m: 0.5 * c.length_m,
             semi_minor_m: 0.5 * c.diameter_m,
-            mass_kg: c.mass_kg,
+            mass_kg: Some(c.mass_kg),
+            ballast_kg: 0.0,
             cg_below_cb_m: c.cg_below_cb_m,
             pitch_yaw_inertia_factor: 1.0,
             added_mass_factor: 1.0,
@@ -384,6 +385,7 @@ impl Hull {
             M_inv,
             surge_drag_kg_per_m: 0.0,
             strips: Default::default(),
+            mass_kg: c.mass_kg,
             weight_n: c.mass_kg * G_M_S2,
             buoyancy_n: c.buoyancy_n,
             r_g_m: Vector3::new(0.0, 0.0, c.cg_below_cb_m),

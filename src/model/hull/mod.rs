@@ -76,8 +76,16 @@ pub struct HullParams {
     pub semi_major_m: f64,
     /// Semi-minor axis b (m): the hull is 2b in diameter.
     pub semi_minor_m: f64,
-    /// Vehicle mass m (kg); ρ·(4/3)πab² for neutral buoyancy.
-    pub mass_kg: f64,
+    /// A weighed vehicle mass m (kg). Without it the mass is derived from the hull:
+    /// [`neutral_mass_kg`] of the displaced volume, plus `ballast_kg`
+    /// ([`HullParams::mass_at_kg`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// Ballast beyond neutral buoyancy (kg; > 0 heavier, < 0 lighter than the water the hull
+    /// displaces), used when no weighed mass is given: the vehicle's net weight is
+    /// `ballast_kg · g`.
+    #[serde(default)]
+    pub ballast_kg: f64,
     /// CG below the CB, z_g (m); > 0 for roll and pitch stability.
     pub cg_below_cb_m: f64,
     /// Factor on the uniform-spheroid I_y = I_z, for mass carried aft by the tail (–).
@@ -156,11 +164,49 @@ fn one() -> f64 {
     1.0
 }
 
+/// Volume of a prolate spheroid of semi-axes a > b, (4/3)π a b² (m³).
+#[must_use]
+pub fn spheroid_volume_m3(semi_major_m: f64, semi_minor_m: f64) -> f64 {
+    4.0 / 3.0 * std::f64::consts::PI * semi_major_m * semi_minor_m * semi_minor_m
+}
+
+/// Mass of a body that displaces `volume_m3` of water of density ρ and carries `ballast_kg`
+/// beyond neutral buoyancy: ρ V + m_ballast (kg). Archimedes: its weight then exceeds its
+/// buoyancy by m_ballast · g.
+#[must_use]
+pub fn neutral_mass_kg(rho_kg_m3: f64, volume_m3: f64, ballast_kg: f64) -> f64 {
+    rho_kg_m3 * volume_m3 + ballast_kg
+}
+
+/// Relative difference above which a weighed hull mass is reported as not matching the one
+/// derived from the hull (1 %: the precision of a kitchen or crane scale on a vehicle of a few
+/// kilograms and of the semi-axes' millimetres on the volume, ≈ 3 × 1 mm / 75 mm).
+pub const WEIGHED_MASS_TOLERANCE: f64 = 0.01;
+
 fn yes() -> bool {
     true
 }
 
 impl HullParams {
+    /// The mass the displaced water of density ρ gives the hull with its ballast,
+    /// [`neutral_mass_kg`] of [`spheroid_volume_m3`] (kg).
+    #[must_use]
+    pub fn derived_mass_kg(&self, rho_kg_m3: f64) -> f64 {
+        neutral_mass_kg(
+            rho_kg_m3,
+            spheroid_volume_m3(self.semi_major_m, self.semi_minor_m),
+            self.ballast_kg,
+        )
+    }
+
+    /// The vehicle's mass in water of density ρ: the weighed `mass_kg` if given, else
+    /// [`HullParams::derived_mass_kg`] (kg).
+    #[must_use]
+    pub fn mass_at_kg(&self, rho_kg_m3: f64) -> f64 {
+        self.mass_kg
+            .unwrap_or_else(|| self.derived_mass_kg(rho_kg_m3))
+    }
+
     /// Checks every value.
     pub fn validate(&self) -> Result<(), ParamError> {
         positive("hull.semi_major_m", self.semi_major_m)?;
@@ -175,7 +221,15 @@ impl HullParams {
                 self.semi_major_m
             ),
         )?;
-        positive("hull.mass_kg", self.mass_kg)?;
+        if let Some(m) = self.mass_kg {
+            positive("hull.mass_kg", m)?;
+        }
+        check(
+            self.ballast_kg.is_finite(),
+            "hull.ballast_kg",
+            self.ballast_kg,
+            "must be a finite mass",
+        )?;
         non_negative("hull.cg_below_cb_m", self.cg_below_cb_m)?;
         check(
             self.cg_below_cb_m < self.semi_minor_m,
@@ -402,6 +456,8 @@ pub struct Hull {
     /// ½ ρ C_D,x π b² (kg/m): surge drag X = −k |u| u.
     pub surge_drag_kg_per_m: f64,
     strips: DragStrips,
+    /// Vehicle mass m (kg): weighed, or derived from the hull ([`HullParams::mass_at_kg`]).
+    pub mass_kg: f64,
     /// Weight W (N).
     pub weight_n: f64,
     /// Buoyancy B (N).
@@ -430,6 +486,34 @@ pub struct Hull {
 }
 
 impl Hull {
+    /// Net buoyancy B − W (N): 0 for a neutrally buoyant vehicle, > 0 when it rises.
+    #[must_use]
+    pub fn net_buoyancy_n(&self) -> f64 {
+        self.buoyancy_n - self.weight_n
+    }
+
+    /// A weighed `hull.mass_kg` that differs from the mass the hull derives (its displaced
+    /// water plus `hull.ballast_kg`) by more than [`WEIGHED_MASS_TOLERANCE`], as one line
+    /// naming both and the net buoyancy; `None` when the mass is derived or matches.
+    #[must_use]
+    pub fn weighed_mass_warning(&self) -> Option<String> {
+        if self.coefficients.is_some() {
+            // A coefficient hull states its buoyancy: there is no derived mass to check.
+            return None;
+        }
+        let m = self.p.mass_kg?;
+        let derived = self.buoyancy_n / G_M_S2 + self.p.ballast_kg;
+        let rel = (m - derived) / derived;
+        (rel.abs() > WEIGHED_MASS_TOLERANCE).then(|| {
+            format!(
+                "`hull.mass_kg` = {m} kg (weighed) is {:+.1} % from the {derived:.4} kg the hull displaces with its ballast: a net buoyancy of {:+.2} N (< 0 sinks), beyond the {:.0} % that a weighing and the semi-axes explain",
+                100.0 * rel,
+                self.net_buoyancy_n(),
+                100.0 * WEIGHED_MASS_TOLERANCE
+            )
+        })
+    }
+
     /// Builds the hull with extra `appendages` strips (tail, fin) that add sway/yaw added
     /// mass (each with its own factor on the strip value (π/4) ρ h² dx) and cross-flow drag,
     /// and the vehicle's own `parts` inside the hull's mass budget.
@@ -447,7 +531,16 @@ impl Hull {
         p.validate()?;
         env.validate()?;
         let rho = env.water_density_kg_m3;
-        let (a, b, m) = (p.semi_major_m, p.semi_minor_m, p.mass_kg);
+        let (a, b, m) = (p.semi_major_m, p.semi_minor_m, p.mass_at_kg(rho));
+        check(
+            m > 0.0,
+            "hull.ballast_kg",
+            p.ballast_kg,
+            &format!(
+                "leaves no mass: the hull displaces {:.4} kg",
+                p.derived_mass_kg(rho) - p.ballast_kg
+            ),
+        )?;
         let m_parts: f64 = parts.iter().map(|x| x.mass_kg).sum();
         check(
             m_parts < m,
@@ -467,7 +560,7 @@ impl Hull {
         let (k1, k2, kp) = lamb_k_factors(a, b);
         let f = p.added_mass_factor;
         // Lamb's added masses refer to the mass of the displaced fluid.
-        let m_disp = rho * 4.0 / 3.0 * std::f64::consts::PI * a * b * b;
+        let m_disp = rho * spheroid_volume_m3(a, b);
         let iy_disp = 0.2 * m_disp * (a * a + b * b);
         let mut M_a = Matrix6::from_diagonal(&nalgebra::Vector6::new(
             f * k1 * m_disp,
@@ -568,6 +661,7 @@ impl Hull {
                 0.5 * rho * p.surge_drag_coefficient * std::f64::consts::PI * b * b
             },
             strips,
+            mass_kg: m,
             weight_n,
             buoyancy_n,
             r_g_m: r_g,

@@ -6,7 +6,8 @@ pub(crate) fn baseline() -> HullParams {
     HullParams {
         semi_major_m: 0.30,
         semi_minor_m: 0.075,
-        mass_kg: 7.069,
+        mass_kg: None,
+        ballast_kg: 0.0,
         cg_below_cb_m: 0.01,
         pitch_yaw_inertia_factor: 1.3,
         added_mass_factor: 1.0,
@@ -131,8 +132,8 @@ fn damping_dissipates_and_restoring_is_zero_upright() {
     let nu = Nu::new(0.3, -0.1, 0.05, 0.2, -0.1, 0.4);
     assert!(h.damping_force(&nu).dot(&nu) < 0.0);
     let g = h.restoring(&Eta::zeros());
-    // Neutral buoyancy within the 4-digit mass 7.069 kg: |W − B| = 4e-3 N.
-    assert_relative_eq!(g, Tau::zeros(), epsilon = 5e-3);
+    // The mass is derived from the displaced water: W = B to round-off.
+    assert_relative_eq!(g, Tau::zeros(), epsilon = 1e-12);
 }
 
 #[test]
