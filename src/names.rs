@@ -99,10 +99,49 @@ fn distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-/// The known names nearest to `name` (at most three, all at the smallest distance), if that
-/// distance is small enough to be a typing slip: a third of the name's length, at least 2.
+/// The words of a name: its parts between dots and underscores (`turn.steady_turn_radius_m` →
+/// turn, steady, turn, radius, m).
+fn words(name: &str) -> Vec<&str> {
+    name.split(['.', '_']).filter(|w| !w.is_empty()).collect()
+}
+
+/// Whether `needle` appears in `hay` in order, other words allowed between.
+fn in_order(hay: &[&str], needle: &[&str]) -> bool {
+    let mut rest = hay.iter();
+    needle.iter().all(|n| rest.any(|h| h == n))
+}
+
+/// The known names nearest to `name` (at most three):
+///
+/// - first, the names that hold every word of `name` in its order, with the fewest words
+///   added: a name given without its section (`fin_span_m` → `tail.fin_span_m`) or without a
+///   word (`surge.steady_speed` → `surge.steady_surge_speed_m_s`, `turn.turn_radius_m` →
+///   `turn.steady_turn_radius_m`);
+/// - else the names at the smallest edit distance, if that is small enough to be a typing
+///   slip: a third of the name's length, at least 2.
 #[must_use]
 pub fn closest<'k>(name: &str, known: impl IntoIterator<Item = &'k str>) -> Vec<&'k str> {
+    let known: Vec<&'k str> = known.into_iter().collect();
+    let want = words(name);
+    let mut fewest = usize::MAX;
+    let mut fuller: Vec<&str> = Vec::new();
+    for &k in known.iter().filter(|&&k| k != name) {
+        let have = words(k);
+        if want.is_empty() || !in_order(&have, &want) {
+            continue;
+        }
+        let added = have.len() - want.len();
+        if added < fewest {
+            fewest = added;
+            fuller.clear();
+        }
+        if added == fewest && fuller.len() < 3 && !fuller.contains(&k) {
+            fuller.push(k);
+        }
+    }
+    if !fuller.is_empty() {
+        return fuller;
+    }
     let mut best: Vec<&str> = Vec::new();
     let mut best_d = (name.chars().count() / 3).max(2);
     for k in known {
@@ -170,6 +209,28 @@ mod tests {
             vec!["surge.mean_power_w"]
         );
         assert!(closest("zigzag.anything_at_all", known).is_empty());
+        // A name without its section, or without one of its words, finds the fuller name
+        // (an edit-distance neighbour that swaps a word does not win over it).
+        let metrics = [
+            "surge.steady_surge_speed_m_s",
+            "surge.max_surge_speed_m_s",
+            "surge.steady_drift",
+            "turn.steady_turn_radius_m",
+            "turn.steady_turn_radius_speed_m",
+            "tail.fin_span_m",
+            "tail.fin_chord_m",
+        ];
+        assert_eq!(
+            closest("surge.steady_speed", metrics),
+            vec!["surge.steady_surge_speed_m_s"]
+        );
+        assert_eq!(
+            closest("turn.turn_radius_m", metrics),
+            vec!["turn.steady_turn_radius_m"]
+        );
+        assert_eq!(closest("fin_span_m", metrics), vec!["tail.fin_span_m"]);
+        // A typing slip still finds its name.
+        assert_eq!(closest("tail.fin_spam_m", metrics), vec!["tail.fin_span_m"]);
         assert_eq!(distance("kitten", "sitting"), 3);
         assert_eq!(
             did_you_mean(&["a", "b", "c"]),

@@ -358,3 +358,57 @@ fn a_comparison_reports_the_validity_warnings_of_its_runs() {
     assert!(md.contains("Validity warnings"), "{md}");
     assert!(md.contains("tendon — zigzag: the heading drifted"));
 }
+
+#[test]
+fn american_spellings_are_read_and_a_name_short_of_a_word_or_section_finds_the_full_one() {
+    let d = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = d.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_string_lossy().into_owned()
+    };
+    // `kind = "optimize"` and `goal = "maximize"` / `"minimize"` run as their British forms.
+    for goal in ["maximize", "minimize"] {
+        let text = format!("kind = \"optimize\"\n{}", common::cli::SMALL_STUDY)
+            .replace("budget = 10", "budget = 5")
+            .replace("goal = \"maximise\"", &format!("goal = \"{goal}\""));
+        let study = write(&format!("{goal}.toml"), &text);
+        let out = d.path().join(format!("out-{goal}"));
+        run_ok(&["run", &study, "--out", &out.to_string_lossy()]);
+        assert!(out.join("summary.json").is_file());
+    }
+    // A metric short of a word gets the full name, not a neighbour that swaps a word.
+    for (given, meant) in [
+        ("surge.steady_speed", "surge.steady_surge_speed_m_s"),
+        ("turn.turn_radius_m", "turn.steady_turn_radius_m"),
+    ] {
+        let study = write(
+            "metric.toml",
+            &common::cli::SMALL_STUDY.replace("surge.steady_surge_speed_m_s", given),
+        );
+        let out = d.path().join("out-metric");
+        let e = one_error_line(&robosalmon(&[
+            "run",
+            &study,
+            "--out",
+            &out.to_string_lossy(),
+        ]));
+        assert!(
+            e.contains(&format!(
+                "unknown metric `{given}`; did you mean `{meant}`?"
+            )),
+            "{e}"
+        );
+        assert!(!out.exists());
+    }
+    // A key given without its section.
+    let out = d.path().join("out-key");
+    let out = out.to_string_lossy();
+    let mut args: Vec<&str> =
+        "simulate --vehicle tendon --maneuver step --set fin_span_m=0.1 --out"
+            .split(' ')
+            .collect();
+    args.push(&out);
+    let e = one_error_line(&robosalmon(&args));
+    assert!(e.contains("did you mean `tail.fin_span_m`?"), "{e}");
+}

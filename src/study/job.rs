@@ -21,8 +21,9 @@ pub enum JobKind {
 }
 
 /// The `kind` values a file may give, with the job each names.
-const KINDS: [(&str, JobKind); 6] = [
+const KINDS: [(&str, JobKind); 7] = [
     ("optimise", JobKind::Study),
+    ("optimize", JobKind::Study),
     ("doe", JobKind::Study),
     ("identify", JobKind::Identification),
     ("suite", JobKind::Suite),
@@ -109,8 +110,10 @@ mod tests {
         assert_eq!(kind_of("kind = \"comparison\"\n"), Ok(JobKind::Comparison));
         assert_eq!(kind_of("kind = \"next_test\"\n"), Ok(JobKind::NextTest));
         assert_eq!(kind_of("not toml ["), Ok(JobKind::Study));
-        let e = kind_of("name = \"x\"\nkind = \"optimize\"\n").unwrap_err();
-        assert!(e.contains(":2: `kind = \"optimize\"`: unknown kind"), "{e}");
+        // The American spelling is read as well.
+        assert_eq!(kind_of("kind = \"optimize\"\n"), Ok(JobKind::Study));
+        let e = kind_of("name = \"x\"\nkind = \"optimsie\"\n").unwrap_err();
+        assert!(e.contains(":2: `kind = \"optimsie\"`: unknown kind"), "{e}");
         assert!(!e.contains('\n'), "{e}");
     }
 }

@@ -102,9 +102,11 @@ pub struct VariableSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Goal {
-    /// Smaller is better.
+    /// Smaller is better (`minimize` is read as well).
+    #[serde(alias = "minimize")]
     Minimise,
-    /// Larger is better.
+    /// Larger is better (`maximize` is read as well).
+    #[serde(alias = "maximize")]
     Maximise,
     /// As close as possible to `target`: minimise ((metric − target)/scale)².
     Target,
@@ -158,7 +160,8 @@ pub struct ConstraintSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StudyKind {
-    /// Find the best design.
+    /// Find the best design (`optimize` is read as well).
+    #[serde(alias = "optimize")]
     Optimise,
     /// Sample the design space and rank sensitivities.
     Doe,
