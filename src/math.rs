@@ -353,3 +353,35 @@ mod tests {
         assert_relative_eq!(ssa(0.25), 0.25, epsilon = 1e-15);
     }
 }
+
+/// FNV-1a's 64-bit offset basis: the hash of no bytes.
+pub const FNV1A_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// FNV-1a, 64 bit, continued over `bytes` from the hash `h` (start from [`FNV1A_OFFSET`]): a
+/// stable hash (std's hasher is not stable across releases) for checksums and fingerprints.
+#[must_use]
+pub fn fnv1a_update(h: u64, bytes: &[u8]) -> u64 {
+    bytes
+        .iter()
+        .fold(h, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// FNV-1a, 64 bit, of `bytes`.
+#[must_use]
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    fnv1a_update(FNV1A_OFFSET, bytes)
+}
+
+#[cfg(test)]
+mod fnv_tests {
+    use super::*;
+
+    #[test]
+    fn fnv1a_gives_the_published_test_vectors_and_streams() {
+        // The FNV reference test vectors (Fowler, Noll & Vo; IETF draft-eastlake-fnv).
+        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a(b"foobar"), 0x8594_4171_f739_67e8);
+        assert_eq!(fnv1a_update(fnv1a(b"foo"), b"bar"), fnv1a(b"foobar"));
+    }
+}

@@ -120,7 +120,7 @@ pub const FORMAT: u32 = 3;
 /// One journal line: the JSON text, a tab, and the FNV-1a 64-bit checksum of the JSON in 16
 /// hex digits (JSON never holds a raw tab, so the last tab splits them).
 fn line_of(json: &str) -> String {
-    format!("{json}\t{:016x}\n", crate::study::fnv1a(json.as_bytes()))
+    format!("{json}\t{:016x}\n", crate::math::fnv1a(json.as_bytes()))
 }
 
 /// The JSON of a line whose checksum matches, or why not.
@@ -128,7 +128,7 @@ fn checked(line: &str) -> Result<&str, &'static str> {
     let body = line.strip_suffix('\n').ok_or("torn (no end of line)")?;
     let (json, sum) = body.rsplit_once('\t').ok_or("no checksum")?;
     let want = u64::from_str_radix(sum, 16).map_err(|_| "no checksum")?;
-    if sum.len() != 16 || crate::study::fnv1a(json.as_bytes()) != want {
+    if sum.len() != 16 || crate::math::fnv1a(json.as_bytes()) != want {
         return Err("checksum mismatch (the line was changed or damaged)");
     }
     Ok(json)

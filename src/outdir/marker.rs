@@ -58,7 +58,7 @@ pub struct Marker {
 pub fn file_sum(path: &Path) -> Result<FileSum, OutError> {
     use std::io::Read;
     let mut f = std::fs::File::open(path).map_err(|e| oerr(path, e))?;
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut h = crate::math::FNV1A_OFFSET;
     let mut buf = vec![0u8; 1 << 16];
     let mut bytes = 0u64;
     loop {
@@ -67,9 +67,7 @@ pub fn file_sum(path: &Path) -> Result<FileSum, OutError> {
             break;
         }
         bytes += n as u64;
-        for &b in &buf[..n] {
-            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
+        h = crate::math::fnv1a_update(h, &buf[..n]);
     }
     Ok(FileSum {
         bytes,

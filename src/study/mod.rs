@@ -189,16 +189,8 @@ impl Study {
             self.resolved_toml()?,
             vehicles.join("\n")
         );
-        Ok(format!("{:016x}", fnv1a(text.as_bytes())))
+        Ok(format!("{:016x}", crate::math::fnv1a(text.as_bytes())))
     }
-}
-
-/// FNV-1a, 64 bit: a stable hash (std's hasher is not stable across releases).
-#[must_use]
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
 }
 
 /// Receives progress; the binary draws a bar, tests and library users pass [`NoProgress`].
