@@ -28,7 +28,7 @@ pub enum Stated {
 }
 
 /// A value computed when a vehicle is built, never stated beside what it derives from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy)]
 pub struct DerivedValue {
     /// Its key path.
     pub key: &'static str,
@@ -38,6 +38,8 @@ pub struct DerivedValue {
     pub how: &'static str,
     /// The formula, short (what a refusal shows), and what else may stand in for it.
     pub formula: &'static str,
+    /// Its value on the built hull.
+    pub value: fn(&crate::model::hull::Hull) -> f64,
 }
 
 /// The derived values of a spheroid hull (docs/model.md §3.1).
@@ -52,6 +54,7 @@ pub const DERIVED: &[DerivedValue] = &[
         ],
         how: "ρ·(4/3)πab² + ballast: the displaced water plus the ballast (Archimedes); a weighed `mass_kg` in the hull file replaces it",
         formula: "ρ·(4/3)πab² + ballast: set one of those, or write a weighed `mass_kg` in the hull file",
+        value: |h| h.mass_kg,
     },
     DerivedValue {
         key: "hull.net_buoyancy_n",
@@ -63,6 +66,7 @@ pub const DERIVED: &[DerivedValue] = &[
         ],
         how: "B − W = (ρ·(4/3)πab² − m)·g, the mass derived or weighed: 0 when neutrally buoyant, > 0 when the vehicle rises",
         formula: "(ρ·(4/3)πab² − m)·g, −g·ballast without a weighed mass: set one of those",
+        value: crate::model::hull::Hull::net_buoyancy_n,
     },
 ];
 
@@ -151,10 +155,7 @@ impl VehicleSpec {
                 if spec.value(d.key).is_some() {
                     continue;
                 }
-                let value = match d.key {
-                    "hull.mass_kg" => hull.mass_kg,
-                    _ => hull.net_buoyancy_n(),
-                };
+                let value = (d.value)(hull);
                 keys.push(Key {
                     key: d.key.to_string(),
                     value: toml::Value::Float(value),
