@@ -116,7 +116,7 @@ pub struct Reachable {
 
 /// How the [`REACHABLE`] values were found: the joint calibration, whose every design lies
 /// inside the ranges; for each Seed number, the evaluation that came closest to it alone.
-pub const REACHABLE_SOURCE: &str = "studies/calibrate_to_seed.toml (differential evolution, 8000 evaluations inside the stated ranges, seed 1): the closest any evaluated design came";
+pub const REACHABLE_SOURCE: &str = "studies/calibrate_to_seed.toml (differential evolution, 8000 evaluations inside the stated ranges, seed 1), run on the model before its lifting surfaces took their inflow angle (docs/model.md §5.4) and not yet repeated on the model as it is: the closest any evaluated design came";
 
 /// The closest the joint calibration came to each Seed number (its `closest_to_target`).
 pub const REACHABLE: [Reachable; 4] = [
@@ -172,11 +172,11 @@ pub fn number_verdict(sv: &SeedValue, model: f64) -> (bool, String) {
         .find(|r| r.kind == sv.kind && r.metric == sv.metric);
     let tail = match best {
         Some(r) if sv.tolerance.admits(sv.value, r.value) => format!(
-            "; reachable inside the ranges (the calibration's closest: {})",
+            "; reachable inside the ranges on the model last calibrated (its closest: {})",
             fmt3(r.value)
         ),
         Some(r) => format!(
-            "; the best reachable inside the ranges is {}",
+            "; the best reachable inside the ranges on the model last calibrated is {}",
             fmt3(r.value)
         ),
         None => String::new(),

@@ -9,6 +9,8 @@
 //! * The hull's mass is derived from its semi-axes, its ballast and the water: a longer hull
 //!   moves the mass, the inertia and the buoyancy together and stays neutrally buoyant; a
 //!   weighed mass replaces the derivation and is reported beyond 1 %.
+//! * The fin's area follows its span; the tail's centroid, length, inertia and the servo's
+//!   load inertia follow the links and the fin.
 
 use approx::assert_relative_eq;
 use robosalmon::config::{Model, VehicleConfig};
@@ -125,7 +127,6 @@ fn mass_matrix_is_positive_definite_across_designs() {
                 &format!("hull.semi_major_m={a}"),
                 &format!("hull.semi_minor_m={b}"),
                 &format!("tail.fin_span_m={span}"),
-                &format!("tail.fin_area_m2={}", 0.6 * span * 0.08),
                 &format!("tail.link_length_m={link}"),
             ],
         );
@@ -251,4 +252,77 @@ fn a_weighed_mass_replaces_the_derived_one_and_beyond_one_percent_is_reported() 
             && w.contains(&format!("{net:+.2} N")),
         "{w}"
     );
+}
+
+#[test]
+fn the_fin_span_moves_the_fin_area_its_strips_its_drag_and_the_thrust_together() {
+    // Trapezoid planform (h_p + s)/2 · c of the shipped fin (h_p 0.04 m, c 0.08 m).
+    let area = |s: f64| 0.5 * (0.04 + s) * 0.08;
+    let cfg = |s: f64| load("tendon", &[&format!("tail.fin_span_m={s}")]);
+    let (narrow, wide) = (cfg(0.08), cfg(0.16));
+    let tendon = |c: &VehicleConfig| match &c.model {
+        Model::Tendon(v) => v.as_ref().clone(),
+        _ => unreachable!(),
+    };
+    let (vn, vw) = (tendon(&narrow), tendon(&wide));
+    for (v, s) in [(&vn, 0.08), (&vw, 0.16)] {
+        assert_relative_eq!(v.p.tail.fin_area_m2(), area(s), max_relative = 1e-15);
+        // ½ ρ C_D,fin A_fin with the file's ρ = 1000 and C_D,fin = 1.2.
+        assert_relative_eq!(
+            v.fin_drag_kg_per_m,
+            0.5 * 1000.0 * 1.2 * area(s),
+            max_relative = 1e-12
+        );
+        // Lighthill's virtual mass β (π/4) ρ s² with β = 0.5008.
+        let m = 0.5008 * std::f64::consts::FRAC_PI_4 * 1000.0 * s * s;
+        assert_relative_eq!(v.virtual_mass_kg_per_m, m, max_relative = 1e-12);
+    }
+    // The fin's added-mass strips integrate the same planform: their sway added mass grows
+    // with the area, and the fin (part of the tail's mass) weighs more.
+    assert!(vw.hull.M_a[(1, 1)] > vn.hull.M_a[(1, 1)]);
+    assert!(vw.tail_mass.fin_kg > vn.tail_mass.fin_kg);
+    assert_relative_eq!(
+        vw.tail_mass.fin_kg / vn.tail_mass.fin_kg,
+        area(0.16) / area(0.08),
+        max_relative = 1e-12
+    );
+    // And the swim: the wider fin's thrust (∝ s²) outgrows its drag (∝ A_fin): faster.
+    let speed = |c: &VehicleConfig| match c.run(robosalmon::maneuver::Maneuver::Surge).unwrap().0 {
+        robosalmon::maneuver::Metrics::Surge(m) => m.steady_surge_speed_m_s,
+        _ => unreachable!(),
+    };
+    assert!(speed(&wide) > speed(&narrow));
+}
+
+#[test]
+fn the_links_move_the_tails_centroid_its_inertia_and_the_servos_load_together() {
+    let cfg = |l: f64| load("tendon", &[&format!("tail.link_length_m={l}")]);
+    let parts = |c: &VehicleConfig| match &c.model {
+        Model::Tendon(v) => (
+            v.tail_mass,
+            v.servo.p.load_inertia_kg_m2.unwrap(),
+            v.hull.M_rb[(5, 5)],
+        ),
+        _ => unreachable!(),
+    };
+    let (short, long) = (parts(&cfg(0.015)), parts(&cfg(0.030)));
+    // Length n·l + c_f; the centroid moves aft by the links' half-length change weighted by
+    // their share of the mass (the fin moves by the whole change).
+    assert_relative_eq!(short.0.length_m, 10.0 * 0.015 + 0.08, max_relative = 1e-15);
+    assert_relative_eq!(long.0.length_m, 10.0 * 0.030 + 0.08, max_relative = 1e-15);
+    let m_t = 0.4238;
+    let shift = (short.0.links_kg * 0.5 * 0.15 + short.0.fin_kg * 0.15) / m_t;
+    assert_relative_eq!(
+        short.0.centroid_x_m - long.0.centroid_x_m,
+        shift,
+        max_relative = 1e-12
+    );
+    // The servo's load (r/b_t)² J_Θ grows with the lever arms, and so does the yaw inertia.
+    assert!(long.1 > 2.0 * short.1, "{} against {}", long.1, short.1);
+    assert!(long.2 > short.2);
+    // At the shipped tail the load is ≈ 1.3e-3 kg·m² (docs/model.md §2.3a), a third of the
+    // 3e-3 the file stated before it was derived: by hand, links 0.402 kg → 8.3e-4, fin
+    // 0.021 kg at 0.146 m → 4.5e-4, times (24.87/25)².
+    let shipped = parts(&load("tendon", &[]));
+    assert_relative_eq!(shipped.1, 1.27e-3, max_relative = 0.02);
 }

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use super::{Assignment, VehicleSpec};
+use super::{Assignment, Model, VehicleKind, VehicleSpec};
 use crate::provenance::Tag;
 
 /// Where the value of a key comes from.
@@ -32,48 +32,160 @@ pub enum Stated {
 pub struct DerivedValue {
     /// Its key path.
     pub key: &'static str,
+    /// The kinds of vehicle that derive it.
+    pub kinds: &'static [VehicleKind],
     /// The keys it is computed from.
     pub from: &'static [&'static str],
     /// How, with its source (what `keys` shows).
     pub how: &'static str,
     /// The formula, short (what a refusal shows), and what else may stand in for it.
     pub formula: &'static str,
-    /// Its value on the built hull.
-    pub value: fn(&crate::model::hull::Hull) -> f64,
+    /// Whether a file may state a measured value in its place (a weighed mass): the
+    /// measurement then replaces the derivation. Otherwise stating it is refused.
+    pub measured: bool,
+    /// Its value on the built model (`None`: the model does not derive it, e.g. a hull given
+    /// by its coefficients).
+    pub value: fn(&Model) -> Option<f64>,
 }
 
-/// The derived values of a spheroid hull (docs/model.md §3.1).
+const ALL: &[VehicleKind] = &[
+    VehicleKind::Tendon,
+    VehicleKind::Propeller,
+    VehicleKind::Auv,
+];
+const TENDON: &[VehicleKind] = &[VehicleKind::Tendon];
+const HULL_INPUTS: &[&str] = &[
+    "hull.semi_major_m",
+    "hull.semi_minor_m",
+    "hull.ballast_kg",
+    "environment.water_density_kg_m3",
+];
+const FIN_PLANFORM: &[&str] = &[
+    "tail.peduncle_depth_m",
+    "tail.fin_span_m",
+    "tail.fin_chord_m",
+];
+const TAIL_MASS: &[&str] = &[
+    "tail.mass_kg",
+    "tail.joints",
+    "tail.link_length_m",
+    "tail.peduncle_depth_m",
+    "tail.fin_span_m",
+    "tail.fin_chord_m",
+    "tail.fin_thickness_m",
+    "tail.fin_density_kg_m3",
+];
+
+/// The tail's mass of a tendon vehicle.
+fn tail_of(m: &Model) -> Option<&crate::model::tail_mass::TailMass> {
+    match m {
+        Model::Tendon(v) => Some(&v.tail_mass),
+        _ => None,
+    }
+}
+
+/// The derived values (docs/model.md §2.3a, §3.1).
 pub const DERIVED: &[DerivedValue] = &[
     DerivedValue {
         key: "hull.mass_kg",
-        from: &[
-            "hull.semi_major_m",
-            "hull.semi_minor_m",
-            "hull.ballast_kg",
-            "environment.water_density_kg_m3",
-        ],
+        kinds: ALL,
+        from: HULL_INPUTS,
         how: "ρ·(4/3)πab² + ballast: the displaced water plus the ballast (Archimedes); a weighed `mass_kg` in the hull file replaces it",
         formula: "ρ·(4/3)πab² + ballast: set one of those, or write a weighed `mass_kg` in the hull file",
-        value: |h| h.mass_kg,
+        measured: true,
+        value: |m| Some(m.hull().mass_kg),
     },
     DerivedValue {
         key: "hull.net_buoyancy_n",
-        from: &[
-            "hull.semi_major_m",
-            "hull.semi_minor_m",
-            "hull.ballast_kg",
-            "environment.water_density_kg_m3",
-        ],
+        kinds: ALL,
+        from: HULL_INPUTS,
         how: "B − W = (ρ·(4/3)πab² − m)·g, the mass derived or weighed: 0 when neutrally buoyant, > 0 when the vehicle rises",
         formula: "(ρ·(4/3)πab² − m)·g, −g·ballast without a weighed mass: set one of those",
-        value: crate::model::hull::Hull::net_buoyancy_n,
+        measured: false,
+        value: |m| Some(m.hull().net_buoyancy_n()),
+    },
+    DerivedValue {
+        key: "tail.fin_area_m2",
+        kinds: TENDON,
+        from: FIN_PLANFORM,
+        how: "(h_p + s)/2 · c: the trapezoid from the peduncle's depth to the trailing-edge span over the chord, the planform the fin's added-mass strips integrate; the fin's drag and mass use it",
+        formula: "(h_p + s)/2 · c: set one of those",
+        measured: false,
+        value: |m| match m {
+            Model::Tendon(v) => Some(v.p.tail.fin_area_m2()),
+            _ => None,
+        },
+    },
+    DerivedValue {
+        key: "tail.fin_mass_kg",
+        kinds: TENDON,
+        from: &[
+            "tail.peduncle_depth_m",
+            "tail.fin_span_m",
+            "tail.fin_chord_m",
+            "tail.fin_thickness_m",
+            "tail.fin_density_kg_m3",
+        ],
+        how: "ρ_f · A_fin · t_f: a plate of the fin's planform; part of tail.mass_kg",
+        formula: "ρ_f · A_fin · t_f: set one of those",
+        measured: false,
+        value: |m| tail_of(m).map(|t| t.fin_kg),
+    },
+    DerivedValue {
+        key: "tail.length_m",
+        kinds: TENDON,
+        from: &["tail.joints", "tail.link_length_m", "tail.fin_chord_m"],
+        how: "n·l + c_f: the jointed tail and the fin behind the stern",
+        formula: "n·l + c_f: set one of those",
+        measured: false,
+        value: |m| tail_of(m).map(|t| t.length_m),
+    },
+    DerivedValue {
+        key: "tail.centroid_x_m",
+        kinds: TENDON,
+        from: TAIL_MASS,
+        how: "body x of the tail's centre of mass: the links' mass (m_t − m_f) spread along n·l behind the stern, the fin's at its planform's centroid",
+        formula: "the links' and the fin's centroids weighted by their masses: set one of those",
+        measured: false,
+        value: |m| tail_of(m).map(|t| t.centroid_x_m),
+    },
+    DerivedValue {
+        key: "tail.bend_inertia_kg_m2",
+        kinds: TENDON,
+        from: TAIL_MASS,
+        how: "J_Θ: the bending tail's kinetic energy per ½Θ̇² at the straight tail, links turning at kΘ̇/n, the fin at Θ̇",
+        formula: "Σ m_k |∂p_k/∂Θ|² + own rotation: set one of those",
+        measured: false,
+        value: |m| tail_of(m).map(|t| t.bend_inertia_kg_m2),
+    },
+    DerivedValue {
+        key: "servo.load_inertia_kg_m2",
+        kinds: TENDON,
+        from: &[
+            "tail.mass_kg",
+            "tail.joints",
+            "tail.link_length_m",
+            "tail.fin_span_m",
+            "tail.fin_chord_m",
+            "tendon.arm_radius_m",
+            "tendon.offset_m",
+        ],
+        how: "(r/b_t)² J_Θ: the bending tail reflected through the tendons to the servo's output shaft at the straight tail (horn ≈ 1e-6 kg·m² left out)",
+        formula: "(r/b_t)² J_Θ of the tail: set one of those",
+        measured: false,
+        value: |m| match m {
+            Model::Tendon(v) => v.servo.p.load_inertia_kg_m2,
+            _ => None,
+        },
     },
 ];
 
-/// The derived value a key names, if it is one.
+/// The derived value a key names for a vehicle of `kind`, if it is one.
 #[must_use]
-pub fn derived(key: &str) -> Option<&'static DerivedValue> {
-    DERIVED.iter().find(|d| d.key == key)
+pub fn derived(key: &str, kind: VehicleKind) -> Option<&'static DerivedValue> {
+    DERIVED
+        .iter()
+        .find(|d| d.key == key && d.kinds.contains(&kind))
 }
 
 /// Why a derived value cannot be set, in one line naming what it derives from.
@@ -147,15 +259,17 @@ impl VehicleSpec {
                 }
             })
             .collect();
-        // The derived values of a spheroid hull (a coefficient hull states its mass and
-        // buoyancy), unless the file states a weighed mass.
-        if spec.value("hull.semi_major_m").is_some() {
-            let hull = built.model.hull();
-            for d in DERIVED {
-                if spec.value(d.key).is_some() {
-                    continue;
-                }
-                let value = (d.value)(hull);
+        // The derived values: a spheroid hull's (a coefficient hull states its mass and
+        // buoyancy) unless the file states a weighed mass, and the tail's.
+        let spheroid = spec.value("hull.semi_major_m").is_some();
+        for d in DERIVED {
+            if spec.value(d.key).is_some()
+                || !d.kinds.contains(&spec.kind())
+                || (d.key.starts_with("hull.") && !spheroid)
+            {
+                continue;
+            }
+            if let Some(value) = (d.value)(&built.model) {
                 keys.push(Key {
                     key: d.key.to_string(),
                     value: toml::Value::Float(value),
@@ -166,8 +280,8 @@ impl VehicleSpec {
                     stated: Stated::Derived { from: d.from },
                 });
             }
-            keys.sort_by(|a, b| a.key.cmp(&b.key));
         }
+        keys.sort_by(|a, b| a.key.cmp(&b.key));
         Ok(keys)
     }
 }

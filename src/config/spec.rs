@@ -228,6 +228,7 @@ impl VehicleSpec {
         let hull = include_hull(&mut table, path, &mut annotations)?;
         let sources = Sources { vehicle, hull };
         check_finite(&table).map_err(|e| sources.invalid(&[], e))?;
+        refuse_derived(&table, &kind_text, &sources)?;
         let reserialise = |tree: Result<toml::Table, toml::ser::Error>| {
             tree.map_err(|e| LoadError::Syntax {
                 path: path.to_path_buf(),
@@ -336,7 +337,7 @@ impl VehicleSpec {
         for (i, part) in parts.iter().enumerate() {
             let here = parts[..=i].join(".");
             let Some(v) = table.get(*part) else {
-                if let Some(d) = super::keys::derived(key) {
+                if let Some(d) = super::keys::derived(key, self.kind()) {
                     return Err(super::keys::derived_refusal(d));
                 }
                 let leaves = super::leaves(&self.tree);
@@ -534,6 +535,29 @@ impl VehicleSpec {
                 tree: Arc::new(tree),
             },
         })
+    }
+}
+
+/// A value the model derives, written in the file where no measurement may replace it: a
+/// one-line error at its line naming what it is derived from.
+fn refuse_derived(table: &toml::Table, kind: &str, sources: &Sources) -> Result<(), LoadError> {
+    let kind = match kind {
+        "tendon" => VehicleKind::Tendon,
+        "propeller" => VehicleKind::Propeller,
+        "auv" => VehicleKind::Auv,
+        _ => return Ok(()),
+    };
+    match super::keys::DERIVED.iter().find(|d| {
+        !d.measured && d.kinds.contains(&kind) && provenance::value_at(table, d.key).is_some()
+    }) {
+        Some(d) => Err(sources.error(
+            d.key,
+            format!(
+                "{}; it cannot be written in the file",
+                super::keys::derived_refusal(d)
+            ),
+        )),
+        None => Ok(()),
     }
 }
 

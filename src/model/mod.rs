@@ -4,6 +4,7 @@
 pub mod auv;
 pub mod body_lift;
 pub mod hull;
+pub mod lift_drag;
 pub mod lighthill;
 pub mod motor;
 pub mod parts;
@@ -12,6 +13,7 @@ pub mod propeller_vehicle;
 pub mod rudder;
 pub mod servo;
 pub mod tail;
+pub mod tail_mass;
 pub mod tendon;
 pub mod tendon_vehicle;
 pub mod vehicle;

@@ -184,6 +184,13 @@ impl PropellerVehicleParams {
         self.rudder.validate()?;
         self.stabiliser.validate()?;
         self.rudder_servo.validate("rudder_servo")?;
+        if self.rudder_servo.load_inertia_kg_m2.is_none() {
+            return Err(crate::error::ParamError {
+                key: "rudder_servo.load_inertia_kg_m2".into(),
+                value: "(missing)".into(),
+                reason: "must be given: the inertia of the rudder and its linkage at the servo's output shaft (kg·m²)".into(),
+            });
+        }
         in_range(
             "drive.max_motor_voltage_v",
             self.drive.max_motor_voltage_v,

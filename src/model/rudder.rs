@@ -7,8 +7,13 @@
 //!   C_Lα = πAR / (1 + √(1 + (AR/2)²))                (MSS `forceLiftDrag.m`, Beard & McLain 2012)
 //!   C_L = (1 − σ) C_Lα α + σ C_D,max sin α cos α      stall blend (Beard & McLain 2012 eq. 4.9;
 //!                                                   C_D,max = 1.11 + 0.018 AR, Viterna & Corrigan 1982)
-//!   Y_r = −½ ρ u_R² A_r C_L(α),  N_r = x_r Y_r,  X_r = −½ ρ u_R² A_r (C_D0 + C_L²/(π e AR))
+//!   C_D = C_D0 + (1 − σ) (C_Lα α)²/(π e AR) + σ C_D,max sin²α
+//!   (X_r, Y_r) = flow_to_body(½ ρ V² A_r, C_L, C_D, α_f),  α_f = atan2(v + x_r r, u_R),  N_r = x_r Y_r
 //! ```
+//!
+//! The lift stands across the surface's own inflow and the drag along it, turned into body
+//! axes by the inflow angle α_f (`lift_drag.rs`); past the stall the pressure force stands
+//! normal to the plate.
 //!
 //! The rudder sees the slipstream at its own position, contracted and mixed, not the far
 //! wake; the part of its span outside the jet sees the free stream (the two parts are summed
@@ -127,13 +132,25 @@ pub fn stalled_normal_force_coefficient(aspect_ratio: f64) -> f64 {
     1.11 + 0.018 * aspect_ratio
 }
 
+/// Weight σ of the stalled plate in the stall blend at angle of attack α past the stall angle
+/// α₀: σ = (1 + e^{−M(α−α₀)} + e^{M(α+α₀)}) / ((1 + e^{−M(α−α₀)})(1 + e^{M(α+α₀)})), M = 50
+/// (Beard & McLain 2012, *Small Unmanned Aircraft*, eq. 4.10): ≈ 0 below the stall, ≈ 1 above,
+/// smooth in α so that the integrators see no jump.
+#[inline]
+#[must_use]
+pub fn stall_blend(alpha_rad: f64, stall_rad: f64) -> f64 {
+    const M: f64 = 50.0;
+    // Written with e^{−M|·|} only, so it cannot overflow at large |α|.
+    let e1 = (-M * (alpha_rad - stall_rad)).min(700.0).exp();
+    let e2 = (M * (alpha_rad + stall_rad)).min(700.0).exp();
+    (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2))
+}
+
 /// Lift coefficient with stall: the linear C_Lα α blended into the stalled flat plate
-/// C_D,max sin α cos α past the stall angle α₀ by the sigmoid
-/// σ = (1 + e^{−M(α−α₀)} + e^{M(α+α₀)}) / ((1 + e^{−M(α−α₀)})(1 + e^{M(α+α₀)})), M = 50
-/// (Beard & McLain 2012, *Small Unmanned Aircraft*, eqs. 4.9–4.10, the source of MSS
-/// `forceLiftDrag.m`, with the plate's normal force of Viterna & Corrigan 1982 in place of
-/// their 2 sin²α cos α, which is the better model of a low-aspect-ratio plate and keeps the
-/// largest lift at the stall). Smooth in α, so the integrators see no jump at the stall.
+/// C_D,max sin α cos α past the stall angle α₀ by [`stall_blend`] (Beard & McLain 2012,
+/// eqs. 4.9–4.10, the source of MSS `forceLiftDrag.m`, with the plate's normal force of
+/// Viterna & Corrigan 1982 in place of their 2 sin²α cos α, which is the better model of a
+/// low-aspect-ratio plate and keeps the largest lift at the stall).
 #[inline]
 #[must_use]
 pub fn lift_coefficient(
@@ -142,14 +159,34 @@ pub fn lift_coefficient(
     stall_rad: f64,
     stalled_normal_force: f64,
 ) -> f64 {
-    const M: f64 = 50.0;
-    let a = alpha_rad;
-    // Written with e^{−M|·|} only, so it cannot overflow at large |α|.
-    let e1 = (-M * (a - stall_rad)).min(700.0).exp();
-    let e2 = (M * (a + stall_rad)).min(700.0).exp();
-    let sigma = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2));
-    let (s, c) = a.sin_cos();
-    (1.0 - sigma) * lift_slope_per_rad * a + sigma * stalled_normal_force * s * c
+    let sigma = stall_blend(alpha_rad, stall_rad);
+    let (s, c) = alpha_rad.sin_cos();
+    (1.0 - sigma) * lift_slope_per_rad * alpha_rad + sigma * stalled_normal_force * s * c
+}
+
+/// Drag coefficient with stall, blended as the lift is: attached, the parasitic drag and the
+/// induced drag of the linear lift, C_D0 + (C_Lα α)²/(π e AR); stalled, the parasitic drag
+/// and the drag part C_D,max sin²α of the plate's normal force C_D,max sin α, so that past
+/// the stall the pressure force stands normal to the plate (Viterna & Corrigan 1982; Hoerner
+/// 1965, *Fluid-Dynamic Drag*, §3).
+#[inline]
+#[must_use]
+#[allow(clippy::too_many_arguments)]
+pub fn drag_coefficient(
+    alpha_rad: f64,
+    lift_slope_per_rad: f64,
+    stall_rad: f64,
+    stalled_normal_force: f64,
+    zero_lift_drag: f64,
+    oswald: f64,
+    aspect_ratio: f64,
+) -> f64 {
+    let sigma = stall_blend(alpha_rad, stall_rad);
+    let linear = lift_slope_per_rad * alpha_rad;
+    let s = alpha_rad.sin();
+    zero_lift_drag
+        + (1.0 - sigma) * linear * linear / (std::f64::consts::PI * oswald * aspect_ratio)
+        + sigma * stalled_normal_force * s * s
 }
 
 /// Fixed cruciform stabiliser fins at the stern of the propeller vehicle: a vertical pair
@@ -191,7 +228,9 @@ impl StabiliserParams {
 
 /// Force (X, Y, N) in body axes of a lifting surface of area A, aspect ratio AR at body x,
 /// set at `deflection_rad` in a stream of axial speed `inflow_m_s` and lateral speed
-/// `lateral_m_s` (= v + x r), stalling at `stall_rad` ([`lift_coefficient`]).
+/// `lateral_m_s` (= v + x r), stalling at `stall_rad`: the lift ([`lift_coefficient`]) and the
+/// drag ([`drag_coefficient`]) at the angle of attack α = δ + α_f, turned from the flow at
+/// α_f = atan2(lateral, inflow) into body axes ([`crate::model::lift_drag::flow_to_body_n`]).
 #[inline]
 #[must_use]
 #[allow(clippy::too_many_arguments)]
@@ -207,17 +246,25 @@ pub fn lifting_surface_force(
     inflow_m_s: f64,
     lateral_m_s: f64,
 ) -> [f64; 3] {
-    let alpha = deflection_rad + lateral_m_s.atan2(inflow_m_s.max(1e-9));
-    let cl = lift_coefficient(
-        alpha,
+    let flow = lateral_m_s.atan2(inflow_m_s.max(1e-9));
+    let alpha = deflection_rad + flow;
+    let (slope, plate) = (
         lift_slope_per_rad(aspect_ratio),
-        stall_rad,
         stalled_normal_force_coefficient(aspect_ratio),
     );
+    let cl = lift_coefficient(alpha, slope, stall_rad, plate);
+    let cd = drag_coefficient(
+        alpha,
+        slope,
+        stall_rad,
+        plate,
+        zero_lift_drag,
+        oswald,
+        aspect_ratio,
+    );
     let q = 0.5 * rho_kg_m3 * (inflow_m_s * inflow_m_s + lateral_m_s * lateral_m_s) * area_m2;
-    let cd = zero_lift_drag + cl * cl / (std::f64::consts::PI * oswald * aspect_ratio);
-    let y = -q * cl;
-    [-q * cd, y, x_m * y]
+    let (x, y) = crate::model::lift_drag::flow_to_body_n(q, cl, cd, flow);
+    [x, y, x_m * y]
 }
 
 #[cfg(test)]
@@ -355,5 +402,57 @@ mod tests {
             "peak at {}°",
             peak.0.to_degrees()
         );
+    }
+
+    #[test]
+    fn a_lifting_surface_meets_its_closed_forms_attached_and_stalled() {
+        // Attached (stall at 31°): at flow angles 0°, 10° and 24° with no deflection, the
+        // body-axis force is the closed form X = q (C_L sin α − C_D cos α),
+        // Y = −q (C_L cos α + C_D sin α) with C_L = C_Lα α, C_D = C_D0 + C_L²/(π e AR),
+        // C_Lα = πAR/(1 + √(1 + (AR/2)²)) written out here (AR 1.5: 2.0944 /rad).
+        let (area, ar, x, cd0, e, rho) = (0.0075, 1.5, -0.3, 0.03, 0.7, 1000.0);
+        let stall = 30.7f64.to_radians();
+        let slope = std::f64::consts::PI * 1.5 / (1.0 + (1.0f64 + 0.5625).sqrt());
+        for deg in [0.0f64, 10.0, 24.0] {
+            let a = deg.to_radians();
+            let (u, lat) = (0.5 * a.cos(), 0.5 * a.sin());
+            let q = 0.5 * rho * 0.25 * area;
+            let cl = slope * a;
+            let cd = cd0 + cl * cl / (std::f64::consts::PI * e * ar);
+            let f = lifting_surface_force(area, ar, x, cd0, e, rho, stall, 0.0, u, lat);
+            // The blend's stalled weight at 24° against 30.7° is e^{−50·0.117} ≈ 3e-3 of
+            // the difference between the plate and the line: 2e-3 relative.
+            let tol = if deg < 20.0 { 1e-6 } else { 5e-3 };
+            assert_relative_eq!(
+                f[0],
+                q * (cl * a.sin() - cd * a.cos()),
+                max_relative = tol,
+                epsilon = 1e-15
+            );
+            assert_relative_eq!(f[1], -q * (cl * a.cos() + cd * a.sin()), max_relative = tol);
+            assert_relative_eq!(f[2], x * f[1], max_relative = 1e-15);
+        }
+        // Stalled, at 55° and 70°: the pressure force is the plate's normal force
+        // C_D,max sin α, normal to the plate (body −y for an undeflected surface), and the
+        // parasitic drag C_D0 acts along the flow. (At 55° the blend's attached weight is
+        // e^{−50·0.42} ≈ 6e-10, far below the tolerance; at 45° it would be 4e-6, a 1e-4
+        // relative change in the small axial force.)
+        for deg in [55.0f64, 70.0] {
+            let a = deg.to_radians();
+            let (u, lat) = (0.5 * a.cos(), 0.5 * a.sin());
+            let q = 0.5 * rho * 0.25 * area;
+            let f = lifting_surface_force(area, ar, x, cd0, e, rho, stall, 0.0, u, lat);
+            let normal = q * (1.11 + 0.018 * ar) * a.sin();
+            assert_relative_eq!(f[0], -q * cd0 * a.cos(), max_relative = 1e-6);
+            assert_relative_eq!(f[1], -normal - q * cd0 * a.sin(), max_relative = 1e-6);
+        }
+        // A deflected surface in a straight stream: lift across, drag along −x, and the
+        // stalled plate's normal force is normal to the plate (at δ from the stream).
+        let d = 50f64.to_radians();
+        let f = lifting_surface_force(area, ar, x, cd0, e, rho, stall, d, 0.5, 0.0);
+        let q = 0.5 * rho * 0.25 * area;
+        let normal = q * (1.11 + 0.018 * ar) * d.sin();
+        assert_relative_eq!(f[0], -q * cd0 - normal * d.sin(), max_relative = 1e-6);
+        assert_relative_eq!(f[1], -normal * d.cos(), max_relative = 1e-6);
     }
 }

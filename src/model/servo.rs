@@ -63,9 +63,12 @@ pub struct ServoParams {
     pub gear_efficiency: f64,
     /// Supply voltage V_s, the saturation of the PID output (V).
     pub supply_voltage_v: f64,
-    /// Inertia of everything the output shaft drives (horn, tendons, tail), referred to the
-    /// output shaft (kg·m²).
-    pub load_inertia_kg_m2: f64,
+    /// Inertia of everything the output shaft drives (horn, linkage, rudder), referred to the
+    /// output shaft (kg·m²). A tendon vehicle derives it from its tail
+    /// ([`crate::model::tail_mass`]) and its file leaves it out; `None` builds a servo with
+    /// no load inertia.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_inertia_kg_m2: Option<f64>,
     /// Mechanical travel: commands are clipped to ±this (degrees, converted on load).
     pub travel_limit_deg: f64,
     /// PID gains of the position loop on the output-shaft angle error.
@@ -87,10 +90,9 @@ impl ServoParams {
             1.0,
         )?;
         positive(&format!("{prefix}.supply_voltage_v"), self.supply_voltage_v)?;
-        non_negative(
-            &format!("{prefix}.load_inertia_kg_m2"),
-            self.load_inertia_kg_m2,
-        )?;
+        if let Some(j) = self.load_inertia_kg_m2 {
+            non_negative(&format!("{prefix}.load_inertia_kg_m2"), j)?;
+        }
         in_range(
             &format!("{prefix}.travel_limit_deg"),
             self.travel_limit_deg,
@@ -118,7 +120,7 @@ impl ServoParams {
     #[must_use]
     pub fn build(&self) -> Servo {
         let j = self.motor.rotor_inertia_kg_m2
-            + self.load_inertia_kg_m2 / (self.gear_ratio * self.gear_ratio);
+            + self.load_inertia_kg_m2.unwrap_or(0.0) / (self.gear_ratio * self.gear_ratio);
         let m = &self.motor;
         Servo {
             p: *self,
@@ -405,7 +407,7 @@ pub(crate) mod tests {
             gear_ratio: 230.0,
             gear_efficiency: 0.6,
             supply_voltage_v: 6.0,
-            load_inertia_kg_m2: 0.0,
+            load_inertia_kg_m2: Some(0.0),
             travel_limit_deg: 90.0,
             pid: PidGains {
                 kp_v_per_rad: 90.0,

@@ -32,8 +32,14 @@ pub struct TailParams {
     pub fin_chord_m: f64,
     /// Caudal-fin trailing-edge span (depth) s (m).
     pub fin_span_m: f64,
-    /// Caudal-fin planform area A_fin (m²), for the fin drag term.
-    pub fin_area_m2: f64,
+    /// Mass of the whole tail behind the hull (m_t, kg): links, pins, tendons and fin. Its
+    /// centroid, its inertia and the inertia the servo drives follow from it and the geometry
+    /// ([`crate::model::tail_mass`]).
+    pub mass_kg: f64,
+    /// Thickness of the caudal fin's plate (m), for its mass.
+    pub fin_thickness_m: f64,
+    /// Density of the fin's material (kg/m³), for its mass.
+    pub fin_density_kg_m3: f64,
     /// Depth of the tail section at joint 1 (m), for added mass and cross-flow drag.
     pub root_depth_m: f64,
     /// Depth of the tail section at the last joint, the peduncle (m).
@@ -75,15 +81,19 @@ impl TailParams {
             self.fin_span_m,
             &format!("must be smaller than the hull length 2a = {hull_length_m} m"),
         )?;
-        positive(&format!("{prefix}.fin_area_m2"), self.fin_area_m2)?;
+        positive(&format!("{prefix}.mass_kg"), self.mass_kg)?;
+        positive(&format!("{prefix}.fin_thickness_m"), self.fin_thickness_m)?;
         check(
-            self.fin_area_m2 <= self.fin_span_m * self.fin_chord_m,
-            &format!("{prefix}.fin_area_m2"),
-            self.fin_area_m2,
-            &format!(
-                "must not exceed span × chord = {} m²",
-                self.fin_span_m * self.fin_chord_m
-            ),
+            self.fin_thickness_m < self.fin_chord_m,
+            &format!("{prefix}.fin_thickness_m"),
+            self.fin_thickness_m,
+            &format!("must be smaller than the fin chord {} m", self.fin_chord_m),
+        )?;
+        crate::error::in_range(
+            &format!("{prefix}.fin_density_kg_m3"),
+            self.fin_density_kg_m3,
+            100.0,
+            20_000.0,
         )?;
         positive(&format!("{prefix}.root_depth_m"), self.root_depth_m)?;
         positive(&format!("{prefix}.peduncle_depth_m"), self.peduncle_depth_m)?;
@@ -106,6 +116,34 @@ impl TailParams {
     pub fn jointed_length_m(&self) -> f64 {
         self.joints as f64 * self.link_length_m
     }
+
+    /// Caudal-fin planform area A_fin (m²): [`trapezoid_fin_area_m2`] of the peduncle depth,
+    /// the trailing-edge span and the chord.
+    #[must_use]
+    pub fn fin_area_m2(&self) -> f64 {
+        trapezoid_fin_area_m2(self.peduncle_depth_m, self.fin_span_m, self.fin_chord_m)
+    }
+
+    /// Overall length of the tail behind joint 1, n·l + c_f (m).
+    #[must_use]
+    pub fn length_m(&self) -> f64 {
+        self.jointed_length_m() + self.fin_chord_m
+    }
+}
+
+/// Planform area of a caudal fin whose depth grows linearly from the peduncle's h_p at the
+/// hinge to the span s at the trailing edge over the chord c (m²):
+///
+/// ```text
+///   A_fin = (h_p + s)/2 · c
+/// ```
+///
+/// The trapezoid is the planform the fin's added-mass strips integrate (docs/model.md §2.4),
+/// so the fin's drag, its added mass and its thrust (∝ s²) follow one geometry; a forked or
+/// lunate fin (a smaller area for the same span) is outside this planform.
+#[must_use]
+pub fn trapezoid_fin_area_m2(peduncle_depth_m: f64, span_m: f64, chord_m: f64) -> f64 {
+    0.5 * (peduncle_depth_m + span_m) * chord_m
 }
 
 /// Trailing-edge kinematics in body axes, relative to the hull.
@@ -322,7 +360,7 @@ pub fn uniform_bend_tip_recurrence(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
@@ -332,7 +370,9 @@ mod tests {
             link_length_m: 0.025,
             fin_chord_m: 0.08,
             fin_span_m: 0.12,
-            fin_area_m2: 0.006,
+            mass_kg: 0.3,
+            fin_thickness_m: 0.003,
+            fin_density_kg_m3: 1100.0,
             root_depth_m: 0.08,
             peduncle_depth_m: 0.04,
             section_added_mass_factor: 1.0,

@@ -22,6 +22,7 @@ use crate::model::hull::{Environment, Hull, HullParams, PartMass, Strip};
 use crate::model::lighthill;
 use crate::model::servo::{Servo, ServoParams, ServoState};
 use crate::model::tail::{self, TailParams};
+use crate::model::tail_mass::{self, TailMass};
 use crate::model::tendon::{self, TendonParams};
 use crate::model::vehicle::{average_substeps, Channels, FastOut, Input, Vehicle};
 
@@ -78,7 +79,8 @@ pub struct TendonVehicleParams {
     /// Tail-beat frequency, amplitude and steering offset at full input (the Seed's "maximum
     /// input").
     pub drive: TendonDrive,
-    /// The vehicle's own parts inside the hull's mass budget (servo, tail links and fin).
+    /// The vehicle's own parts inside the hull's mass budget (the tail servo); the tail's
+    /// links and fin join them from `tail` ([`tail_mass`]).
     #[serde(default)]
     pub parts: BTreeMap<String, PartMass>,
 }
@@ -90,8 +92,10 @@ pub struct TendonVehicle {
     pub p: TendonVehicleParams,
     /// Hull with the tail's added mass and cross-flow strips.
     pub hull: Hull,
-    /// The built tail servo (HS-5645MG) that drives the tendons.
+    /// The built tail servo (HS-5645MG) that drives the tendons, its load inertia the tail's.
     pub servo: Servo,
+    /// The tail's mass distribution, derived from its geometry and mass.
+    pub tail_mass: TailMass,
     /// Body x of joint 1 (m): the stern of the hull.
     pub root_x_m: f64,
     /// Trailing-edge virtual mass per length (kg/m).
@@ -201,9 +205,24 @@ impl TendonVehicleParams {
             -self.drive.max_offset_deg,
             self.drive.max_offset_deg,
         )?;
+        if self.parts.contains_key("tail") {
+            return Err(ParamError {
+                key: "parts.tail".into(),
+                value: "(a table)".into(),
+                reason: "the tail's mass is `tail.mass_kg`; its centroid, length and inertia are derived from the tail's geometry: move mass_kg there and drop x_m and length_m".into(),
+            });
+        }
         let root_x_m = -self.hull.semi_major_m;
         let strips = tail_strips(&self.tail, self.thrust.lighthill_beta, root_x_m);
-        let parts: Vec<PartMass> = self.parts.values().copied().collect();
+        let tail_mass = tail_mass::tail_mass(&self.tail, root_x_m)?;
+        let mut parts: Vec<PartMass> = self.parts.values().copied().collect();
+        parts.extend(tail_mass.parts);
+        let mut servo = self.servo;
+        servo.load_inertia_kg_m2 = Some(tail_mass::reflected_load_inertia_kg_m2(
+            tail_mass.bend_inertia_kg_m2,
+            self.tendon.arm_radius_m,
+            self.tendon.offset_m,
+        ));
         let hull = Hull::build(&self.hull, &self.environment, &strips, &parts)?;
         let rho = self.environment.water_density_kg_m3;
         let wetted_m2: f64 = 2.0
@@ -215,14 +234,18 @@ impl TendonVehicleParams {
         Ok(TendonVehicle {
             p: self.clone(),
             hull,
-            servo: self.servo.build(),
+            servo: servo.build(),
+            tail_mass,
             root_x_m,
             virtual_mass_kg_per_m: lighthill::virtual_mass_kg_per_m(
                 rho,
                 self.tail.fin_span_m,
                 self.thrust.lighthill_beta,
             ),
-            fin_drag_kg_per_m: 0.5 * rho * self.thrust.fin_drag_coefficient * self.tail.fin_area_m2,
+            fin_drag_kg_per_m: 0.5
+                * rho
+                * self.thrust.fin_drag_coefficient
+                * self.tail.fin_area_m2(),
             tail_drag_kg_per_m: 0.5 * rho * self.thrust.tail_skin_friction_coefficient * wetted_m2,
             amplitude_rad: self.drive.amplitude_deg.to_radians(),
             max_offset_rad: self.drive.max_offset_deg.to_radians(),

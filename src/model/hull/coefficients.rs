@@ -393,6 +393,7 @@ impl Hull {
             pitch_damping_n_m_s: 0.0,
             body_lift_kg_per_m: 0.0,
             munk_residual: 0.0,
+            own_added_mass: Matrix6::zeros(),
             lift_drag: None,
             linear_damping: [0.0; 6],
             linear_damping_fade_s_per_m: 0.0,

@@ -102,8 +102,7 @@ impl LiftDrag {
         let q = self.half_rho_area_kg_per_m * (u * u + v * v + w * w);
         let cl = self.lift_slope_per_rad * alpha;
         let cd = self.zero_lift_drag_coefficient + self.induced_drag_factor * cl * cl;
-        let (sa, ca) = alpha.sin_cos();
-        (-q * (cd * ca - cl * sa), -q * (cd * sa + cl * ca))
+        crate::model::lift_drag::flow_to_body_n(q, cl, cd, alpha)
     }
 }
 

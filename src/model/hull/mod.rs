@@ -436,6 +436,9 @@ pub struct Hull {
     pub body_lift_kg_per_m: f64,
     /// 1 − k: the fraction of the Munk moment taken back (0 with the full Munk moment).
     pub munk_residual: f64,
+    /// The hull's own added mass (Lamb's, without the appendages' strips): the Munk factor
+    /// acts on the hull's Munk moment alone (docs/model.md §3.4).
+    pub own_added_mass: Matrix6,
     /// The hull-as-wing drag and lift (`axial_drag_form = "lift_drag"`), replacing the plain
     /// surge drag.
     pub lift_drag: Option<LiftDrag>,
@@ -506,6 +509,7 @@ impl Hull {
             f * kp * iy_disp,
             f * kp * iy_disp,
         ));
+        let own_added_mass = M_a;
         let (mut y_v, mut y_r, mut n_r) = (0.0, 0.0, 0.0);
         for s in appendages {
             let ma = s.added_mass_factor
@@ -608,6 +612,7 @@ impl Hull {
                 AddedMassCoriolis::Full => 1.0 - p.munk_moment_factor,
                 AddedMassCoriolis::MssReduced => 0.0,
             },
+            own_added_mass,
             lift_drag,
             linear_damping,
             linear_damping_fade_s_per_m: p.linear_damping_fade_s_per_m.unwrap_or(0.0),
@@ -616,13 +621,16 @@ impl Hull {
     }
 
     /// Forces of the hull beyond M, C, D and g: the viscous body lift and the part of the
-    /// Munk moment that the `munk_moment_factor` takes back (N, N·m).
+    /// hull's own Munk moment that the `munk_moment_factor` takes back (N, N·m): the factor
+    /// stands for the viscous reduction of the potential couple on the hull (Hopkins 1951;
+    /// Jorgensen 1977), a property of the hull, so the appendages' strips keep their full
+    /// ideal-flow terms and the factor acts alike on both vehicles.
     #[inline]
     #[must_use]
     pub fn lift_force(&self, nu: &Nu) -> Tau {
         let mut t = body_lift_force(self.body_lift_kg_per_m, self.p.body_lift_centre_m, nu);
         if self.munk_residual != 0.0 {
-            let munk = munk_moment(&self.M_a, nu);
+            let munk = munk_moment(&self.own_added_mass, nu);
             t[3] -= self.munk_residual * munk.x;
             t[4] -= self.munk_residual * munk.y;
             t[5] -= self.munk_residual * munk.z;
