@@ -43,8 +43,9 @@ const SUFFIXES: [(&str, &str); 37] = [
 ];
 
 /// Words that end the names of dimensionless values (`gear_ratio`, `drag_coefficient`).
-const DIMENSIONLESS: [&str; 8] = [
+const DIMENSIONLESS: [&str; 9] = [
     "coefficient",
+    "index",
     "factor",
     "ratio",
     "efficiency",

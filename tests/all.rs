@@ -25,6 +25,7 @@ mod optimisers;
 mod readme;
 mod reports;
 mod speed;
+mod stability;
 mod studies;
 mod uncertainty;
 mod val_remus100;

@@ -352,7 +352,7 @@ fn a_refused_command_line_keeps_the_valid_values_the_suggestion_and_the_missing_
     let e = refused_line(&["simulate", "--vehicle", "tendon", "--maneuver", "turning"]);
     assert!(e.starts_with("error: invalid value 'turning'"), "{e}");
     assert!(
-        e.contains("[possible values: step, surge, turn, zigzag]"),
+        e.contains("[possible values: step, surge, turn, zigzag, stability]"),
         "{e}"
     );
     assert!(e.contains("tip: a similar value exists: 'turn'"), "{e}");
@@ -395,6 +395,50 @@ fn a_derived_value_cannot_be_set_and_the_refusal_names_its_inputs() {
             "{err}"
         );
     }
+    // The tail's derived values likewise, each naming an input it is derived from.
+    for (key, input) in [
+        ("tail.fin_area_m2", "`tail.fin_span_m`"),
+        ("tail.fin_mass_kg", "`tail.fin_thickness_m`"),
+        ("tail.centroid_x_m", "`tail.link_length_m`"),
+        ("servo.load_inertia_kg_m2", "`tendon.arm_radius_m`"),
+    ] {
+        let err = fails(
+            &simulate_args("tendon", "step", &out, &[&format!("{key}=0.01")]),
+            &out,
+        );
+        assert!(
+            err.contains(&format!("`{key}` is derived")) && err.contains(input),
+            "{err}"
+        );
+    }
+    // A vehicle file that writes one is refused at its line.
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/vehicles/tendon.toml"),
+    )
+    .unwrap()
+    .replace(
+        "hull = \"../hulls/robosalmon.toml\"",
+        "hull = \"robosalmon.toml\"",
+    );
+    // The new line takes the 1-based line number of the span's, which moves down one.
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("fin_span_m"))
+        .unwrap()
+        + 1;
+    let text = text.replacen("fin_span_m", "fin_area_m2 = 0.006\nfin_span_m", 1);
+    std::fs::write(tmp.path().join("v.toml"), text).unwrap();
+    std::fs::copy(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hulls/robosalmon.toml"),
+        tmp.path().join("robosalmon.toml"),
+    )
+    .unwrap();
+    let v = tmp.path().join("v.toml");
+    let err = fails(&simulate_args(v.to_str().unwrap(), "step", &out, &[]), &out);
+    assert!(
+        err.contains(&format!("v.toml:{line}: ")) && err.contains("`tail.fin_area_m2` is derived"),
+        "{err}"
+    );
     // What it derives from can be set, and the mass follows (listed by `keys`).
     let keys = robosalmon(&[
         "keys".into(),

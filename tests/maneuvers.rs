@@ -43,13 +43,18 @@ fn headline(which: Maneuver) -> &'static [&'static str] {
             "initial_turning_time_s",
             "time_to_check_yaw_s",
         ],
+        Maneuver::Stability => &["straight_speed_m_s", "lateral_exponent_per_s"],
     }
 }
 
 /// Convergence study: halving both step sizes changes every headline metric by less than 1 %.
 /// The scale of an overshoot angle is the 20° switch heading (an overshoot near zero has no
 /// meaningful relative change; 1 % of it would be 0.002°); the servo overshoot in % is
-/// compared in percentage points of the step for the same reason.
+/// compared in percentage points of the step for the same reason. The lateral exponent, an
+/// eigenvalue of the straight run, converges more slowly: for the tendon drive it is
+/// −0.2127, −0.2101 and −0.2097 /s at the default, half and quarter steps (the default step
+/// 1.4 % off the quarter step's value, the half step 0.15 %), so it is held to 2 % (README,
+/// model limitations).
 #[test]
 fn halving_both_steps_changes_every_headline_metric_by_less_than_one_percent() {
     for name in ["tendon", "propeller"] {
@@ -66,8 +71,13 @@ fn halving_both_steps_changes_every_headline_metric_by_less_than_one_percent() {
                     _ => b.abs(),
                 };
                 let change = (a - b).abs() / scale;
+                let allowed = if *key == "lateral_exponent_per_s" {
+                    0.02
+                } else {
+                    0.01
+                };
                 assert!(
-                    change < 0.01,
+                    change < allowed,
                     "{name} {}: {key} {a} (default) vs {b} (halved): {:.2} %",
                     which.name(),
                     100.0 * change

@@ -16,6 +16,7 @@
 mod metrics;
 mod phases;
 pub mod signal;
+mod stability;
 mod step;
 mod surge;
 mod turn;
@@ -24,6 +25,7 @@ mod zigzag;
 
 pub use metrics::MetricList;
 pub use phases::execute_delays_s;
+pub use stability::{lateral_deviation, stability, StabilityMetrics, StabilitySettings};
 pub use step::{servo_step, StepMetrics, StepSettings};
 pub use surge::{surge, SurgeMetrics, SurgeSettings};
 pub use turn::{turning_circle, turning_circle_once, TurnMetrics, TurnSettings};
@@ -51,6 +53,8 @@ pub struct ManeuverSettings {
     pub turn: TurnSettings,
     /// The zig-zag (`[maneuvers.zigzag]`): approach, switching heading and run length.
     pub zigzag: ZigzagSettings,
+    /// The directional-stability analysis of the straight run (`[maneuvers.stability]`).
+    pub stability: StabilitySettings,
 }
 
 impl Default for ManeuverSettings {
@@ -61,6 +65,7 @@ impl Default for ManeuverSettings {
             surge: SurgeSettings::default(),
             turn: TurnSettings::default(),
             zigzag: ZigzagSettings::default(),
+            stability: StabilitySettings::default(),
         }
     }
 }
@@ -138,6 +143,14 @@ impl ManeuverSettings {
             180.0,
         )?;
         duration("maneuvers.zigzag.duration_s", self.zigzag.duration_s)?;
+        duration("maneuvers.stability.approach_s", self.stability.approach_s)?;
+        duration("maneuvers.stability.map_s", self.stability.map_s)?;
+        crate::error::in_range(
+            "maneuvers.stability.relative_disturbance",
+            self.stability.relative_disturbance,
+            1e-8,
+            1e-2,
+        )?;
         crate::error::check(
             self.zigzag.approach_s < self.zigzag.duration_s,
             "maneuvers.zigzag.approach_s",
@@ -178,6 +191,10 @@ impl ManeuverSettings {
         sim.check_run("maneuvers.turn.duration_s", self.turn.duration_s)?;
         sim.check_run("maneuvers.turn.max_duration_s", self.turn.max_duration_s)?;
         sim.check_run("maneuvers.zigzag.duration_s", self.zigzag.duration_s)?;
+        sim.check_run(
+            "maneuvers.stability.approach_s",
+            self.stability.approach_s + 2.0 * self.stability.map_s,
+        )?;
         for (key, approach, duration) in [
             (
                 "maneuvers.turn.approach_s",
@@ -231,15 +248,18 @@ pub enum Maneuver {
     Turn,
     /// 20/20 zig-zag.
     Zigzag,
+    /// Directional stability of the straight run (linearised; docs/model.md §8.4).
+    Stability,
 }
 
 impl Maneuver {
     /// All manoeuvres, in the Seed's order.
-    pub const ALL: [Maneuver; 4] = [
+    pub const ALL: [Maneuver; 5] = [
         Maneuver::Step,
         Maneuver::Surge,
         Maneuver::Turn,
         Maneuver::Zigzag,
+        Maneuver::Stability,
     ];
 
     /// Names (with units) of the metrics this manoeuvre reports, in the order of
@@ -251,6 +271,7 @@ impl Maneuver {
             Maneuver::Surge => SurgeMetrics::NAMES,
             Maneuver::Turn => TurnMetrics::NAMES,
             Maneuver::Zigzag => ZigzagMetrics::NAMES,
+            Maneuver::Stability => StabilityMetrics::NAMES,
         }
     }
 
@@ -262,6 +283,7 @@ impl Maneuver {
             Maneuver::Surge => SurgeMetrics::DESCRIPTIONS,
             Maneuver::Turn => TurnMetrics::DESCRIPTIONS,
             Maneuver::Zigzag => ZigzagMetrics::DESCRIPTIONS,
+            Maneuver::Stability => StabilityMetrics::DESCRIPTIONS,
         }
     }
 
@@ -273,6 +295,7 @@ impl Maneuver {
             Maneuver::Surge => "surge",
             Maneuver::Turn => "turn",
             Maneuver::Zigzag => "zigzag",
+            Maneuver::Stability => "stability",
         }
     }
 }
@@ -288,6 +311,8 @@ pub enum Metrics {
     Turn(TurnMetrics),
     /// Overshoots and times of the zig-zag, phase-averaged, with their range.
     Zigzag(ZigzagMetrics),
+    /// Exponents of the linearised straight run.
+    Stability(StabilityMetrics),
 }
 
 impl Metrics {
@@ -300,6 +325,7 @@ impl Metrics {
             Metrics::Surge(m) => m.list(),
             Metrics::Turn(m) => m.list(),
             Metrics::Zigzag(m) => m.list(),
+            Metrics::Stability(m) => m.list(),
         }
     }
 
@@ -311,6 +337,7 @@ impl Metrics {
             Metrics::Surge(_) => Maneuver::Surge,
             Metrics::Turn(_) => Maneuver::Turn,
             Metrics::Zigzag(_) => Maneuver::Zigzag,
+            Metrics::Stability(_) => Maneuver::Stability,
         }
     }
 
@@ -358,6 +385,7 @@ pub fn run<V: Vehicle>(
             Maneuver::Surge => ("maneuvers.surge.duration_s", m.surge.duration_s),
             Maneuver::Turn => ("maneuvers.turn.duration_s", m.turn.duration_s),
             Maneuver::Zigzag => ("maneuvers.zigzag.duration_s", m.zigzag.duration_s),
+            Maneuver::Stability => ("maneuvers.stability.approach_s", m.stability.approach_s),
         };
         if !(period.is_finite() && 2.0 * period <= duration) {
             return Err(too_short(
@@ -383,6 +411,10 @@ pub fn run<V: Vehicle>(
         Maneuver::Zigzag => {
             let (a, t) = zigzag(v, sim, &m.zigzag, m.execute_phases)?;
             (Metrics::Zigzag(a), t)
+        }
+        Maneuver::Stability => {
+            let (a, t) = stability(v, sim, &m.stability)?;
+            (Metrics::Stability(a), t)
         }
     })
 }

@@ -504,6 +504,7 @@ fn maneuver_title(m: Maneuver) -> &'static str {
         Maneuver::Surge => "Forward run at maximum input",
         Maneuver::Turn => "Turning circle",
         Maneuver::Zigzag => "20/20 zig-zag",
+        Maneuver::Stability => "Directional stability of the straight run",
     }
 }
 

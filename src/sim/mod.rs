@@ -346,6 +346,31 @@ impl<'v, V: Vehicle> Run<'v, V> {
         &self.traj
     }
 
+    /// The vehicle state x = [η; ν] now.
+    #[must_use]
+    pub fn state(&self) -> SVector<f64, 12> {
+        self.x
+    }
+
+    /// Time now (s): the vehicle steps done times the vehicle step.
+    #[must_use]
+    pub fn time_s(&self) -> f64 {
+        self.k as f64 * self.settings.dt_vehicle_s
+    }
+
+    /// Adds `dx` to state `i` of x = [η; ν] (a disturbance). A velocity's previous value,
+    /// from which the fast loop extrapolates ν, moves with it, so the disturbance is a step in
+    /// the state and not also a kick in its rate. The actuators' state is not disturbed.
+    ///
+    /// # Panics
+    /// If `i` ≥ 12.
+    pub fn disturb(&mut self, i: usize, dx: f64) {
+        self.x[i] += dx;
+        if i >= 6 {
+            self.nu_prev[i - 6] += dx;
+        }
+    }
+
     /// Continues the run to `t_end_s` (the vehicle steps up to round(t_end / h)).
     ///
     /// # Errors

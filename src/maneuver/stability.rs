@@ -1,0 +1,286 @@
+//! Directional stability of the straight run (docs/model.md §8.4): the motion linearised
+//! about the steady straight run at full throttle, from the model's own forces, by central
+//! differences of the simulation itself.
+//!
+//! The straight run of a propeller or torpedo vehicle is an equilibrium; that of a tail-beat
+//! vehicle is periodic. One method covers both: the map P that takes a disturbance δx of the
+//! hull's state at a beat's start to its value one period T later (the monodromy matrix of
+//! Floquet theory; for an equilibrium P = e^{AT}, whose eigenvalues give A's), formed column by
+//! column from runs disturbed by ±h (central differences, error O(h²)):
+//!
+//! ```text
+//!   P e_j = [x(T; x₀ + h e_j) − x(T; x₀ − h e_j)] / 2h,   μ_i = eig(P),   λ_i = ln μ_i / T
+//! ```
+//!
+//! A port–starboard symmetric vehicle's straight run separates into a lateral set (sway v,
+//! roll rate p, yaw rate r, roll angle φ) and a longitudinal set (surge u, heave w, pitch rate
+//! q, pitch angle θ); each set's P is formed on its own states, with the heading (lateral) and
+//! the depth (longitudinal) left out when the motion does not depend on them (their column is
+//! the unit vector, their multiplier 1) and kept when an autopilot holds them (the exponents
+//! are then the closed loop's); the position in the horizontal plane is always left out. Re λ < 0 for every
+//! exponent: a disturbance of the straight run dies out. The sway–yaw block alone (roll held
+//! at the straight run's) gives the classical index: λ₁λ₂ is the determinant of the sway–yaw
+//! generator M⁻¹ ∂F/∂(v, r), whose sign is that of C = Y_v N_r − N_v (Y_r − m u) (Abkowitz
+//! 1964, *Lectures on Ship Hydrodynamics*, §4; Fossen 2021 §7.1), made dimensionless by
+//! (L/U)². Named simplifications: the actuators' own state (servo, motor) is not disturbed
+//! (they follow their commands within a few tens of milliseconds, much faster than the hull);
+//! the beat period is rounded to whole vehicle steps.
+
+use serde::{Deserialize, Serialize};
+
+use super::metrics::define_metrics;
+use super::{straight_approach, too_short};
+use crate::error::SimError;
+use crate::model::vehicle::{Input, Vehicle};
+use crate::sim::{SimSettings, Trajectory};
+
+/// Settings of the stability analysis (`[maneuvers.stability]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StabilitySettings {
+    /// Straight run at full throttle from rest before the analysis (s; lengthened to whole
+    /// beat periods).
+    pub approach_s: f64,
+    /// Period of the map for a vehicle without a tail beat (s); a tail-beat vehicle uses its
+    /// beat period.
+    pub map_s: f64,
+    /// Disturbance h relative to the state's scale: U for velocities, U/L for rates, 1 rad
+    /// for angles (–).
+    pub relative_disturbance: f64,
+}
+
+impl Default for StabilitySettings {
+    fn default() -> Self {
+        Self {
+            approach_s: 60.0,
+            map_s: 1.0,
+            relative_disturbance: 1e-4,
+        }
+    }
+}
+
+define_metrics! {
+/// Directional stability of the straight run at full throttle.
+pub struct StabilityMetrics {
+    /// Cycle-mean surge speed U of the straight run the motion is linearised about (m/s).
+    pub straight_speed_m_s: f64,
+    /// Largest real part of the lateral exponents (sway, roll, yaw, roll angle; 1/s): < 0
+    /// when a sideways or yaw disturbance of the straight run dies out, > 0 when it grows.
+    pub lateral_exponent_per_s: f64,
+    /// Time constant −1/λ of the slowest lateral mode (s): how long a yaw disturbance takes to
+    /// fall to 1/e. Not defined (NaN) when the straight run is laterally unstable.
+    pub lateral_time_constant_s: f64,
+    /// Frequency of the slowest lateral mode, |Im λ|/2π (Hz): 0 for a mode that decays
+    /// without oscillating.
+    pub lateral_frequency_hz: f64,
+    /// Largest real part of the longitudinal exponents (surge, heave, pitch, pitch angle;
+    /// 1/s).
+    pub longitudinal_exponent_per_s: f64,
+    /// Larger real part of the two sway–yaw exponents with roll held (1/s).
+    pub sway_yaw_exponent_per_s: f64,
+    /// Sway–yaw stability index λ₁λ₂ (L/U)² (–), L the hull length: the determinant of the
+    /// sway–yaw generator, of the sign of Y_v N_r − N_v (Y_r − m u) (Abkowitz 1964); with
+    /// both exponents negative, > 0. Near 0 the turn and the overshoot are hypersensitive.
+    pub sway_yaw_index: f64,
+}
+}
+
+/// The lateral states of x = [η; ν]: v, p, r, φ, and the heading ψ.
+const LATERAL: [usize; 5] = [7, 9, 11, 3, 5];
+/// The longitudinal states: u, w, q, θ, and the depth z.
+const LONGITUDINAL: [usize; 5] = [6, 8, 10, 4, 2];
+
+/// A complex number as (re, im), enough for the eigenvalues here.
+type Complex = (f64, f64);
+
+/// The straight run's stability (module doc).
+///
+/// # Errors
+/// A diverging simulation; an approach too short for the map.
+pub fn stability<V: Vehicle>(
+    v: &V,
+    sim: &SimSettings,
+    s: &StabilitySettings,
+) -> Result<(StabilityMetrics, Trajectory), SimError> {
+    let h = sim.dt_vehicle_s;
+    let period = v.oscillation_period_s(1.0).unwrap_or(s.map_s);
+    let steps = (period / h).round().max(1.0);
+    let map_s = steps * h;
+    let approach = (s.approach_s / map_s).ceil() * map_s;
+    if approach < 2.0 * map_s {
+        return Err(too_short(
+            "maneuvers.stability.approach_s",
+            s.approach_s,
+            &format!("must span at least two map periods ({map_s} s each)"),
+        ));
+    }
+    let run = straight_approach(v, sim, "maneuvers.stability.approach_s", approach)?;
+    let t0 = run.time_s();
+    let mut base = run.clone();
+    base.advance(t0 + map_s, &mut straight_input)?;
+    let traj = base.trajectory();
+    let n0 = traj.len() - steps as usize - 1;
+    let speed = traj.nu[n0..].iter().skip(1).map(|n| n[0]).sum::<f64>() / steps;
+    let length = 2.0 * v.hull().p.semi_major_m;
+    let scale = |i: usize| match i {
+        6..=8 => speed.abs().max(0.1),
+        9..=11 => speed.abs().max(0.1) / length,
+        _ => 1.0,
+    };
+    let map = |states: &[usize]| -> Result<Vec<Vec<f64>>, SimError> {
+        let n = states.len();
+        let mut p = vec![vec![0.0; n]; n];
+        for (j, &sj) in states.iter().enumerate() {
+            let dx = s.relative_disturbance * scale(sj);
+            let end = |sign: f64| -> Result<nalgebra::SVector<f64, 12>, SimError> {
+                let mut r = run.clone();
+                r.disturb(sj, sign * dx);
+                r.advance(t0 + map_s, &mut straight_input)?;
+                Ok(r.state())
+            };
+            let (a, b) = (end(1.0)?, end(-1.0)?);
+            for (i, &si) in states.iter().enumerate() {
+                p[i][j] = (a[si] - b[si]) / (2.0 * dx);
+            }
+        }
+        Ok(p)
+    };
+    let exponents = |p: &[Vec<f64>]| -> Vec<Complex> {
+        eigenvalues(p)
+            .into_iter()
+            .map(|(re, im)| (re.hypot(im).ln() / map_s, im.atan2(re) / map_s))
+            .collect()
+    };
+    let slowest = |l: &[Complex]| {
+        l.iter().copied().fold(
+            (f64::NEG_INFINITY, 0.0),
+            |a, b| if b.0 > a.0 { b } else { a },
+        )
+    };
+    let lateral = exponents(&without_neutral(map(&LATERAL)?));
+    let longitudinal = exponents(&without_neutral(map(&LONGITUDINAL)?));
+    let sway_yaw = exponents(&map(&[7, 11])?);
+    let (lat, lat_im) = slowest(&lateral);
+    // λ₁λ₂: for a complex pair |λ|², for two real exponents their product.
+    let det = {
+        let ((a, b), (c, d)) = (sway_yaw[0], sway_yaw[1]);
+        a * c - b * d
+    };
+    let u = speed.abs().max(1e-9);
+    let metrics = StabilityMetrics {
+        straight_speed_m_s: speed,
+        lateral_exponent_per_s: lat,
+        lateral_time_constant_s: if lat < 0.0 { -1.0 / lat } else { f64::NAN },
+        lateral_frequency_hz: lat_im.abs() / (2.0 * std::f64::consts::PI),
+        longitudinal_exponent_per_s: slowest(&longitudinal).0,
+        sway_yaw_exponent_per_s: slowest(&sway_yaw).0,
+        sway_yaw_index: det * (length / u).powi(2),
+    };
+    Ok((metrics, base.trajectory().clone()))
+}
+
+/// The map without its last state (the heading or the depth) when the motion does not depend
+/// on it: its column is then the unit vector (a disturbed heading leaves every other state as
+/// it was, to round-off), its multiplier 1. A vehicle flown on a heading or depth hold keeps
+/// it: its exponents are then those of the closed loop.
+fn without_neutral(mut p: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
+    let n = p.len();
+    let neutral = (0..n).all(|i| {
+        let want = if i + 1 == n { 1.0 } else { 0.0 };
+        (p[i][n - 1] - want).abs() < 1e-9
+    });
+    if neutral {
+        p.truncate(n - 1);
+        for row in &mut p {
+            row.truncate(n - 1);
+        }
+    }
+    p
+}
+
+/// Full throttle, straight ahead.
+fn straight_input(_: f64, _: &crate::math::Eta, _: &crate::math::Nu) -> Input {
+    Input {
+        throttle: 1.0,
+        steer: 0.0,
+        servo_rad: None,
+        switch: None,
+    }
+}
+
+/// Eigenvalues (re, im) of a small real square matrix given by rows (nalgebra's Schur form).
+fn eigenvalues(p: &[Vec<f64>]) -> Vec<Complex> {
+    let n = p.len();
+    let m = nalgebra::DMatrix::from_fn(n, n, |i, j| p[i][j]);
+    m.complex_eigenvalues()
+        .iter()
+        .map(|z| (z.re, z.im))
+        .collect()
+}
+
+/// The lateral deviation of a straight run disturbed in state `i` of x = [η; ν] (by the
+/// analysis's h) from the undisturbed run, sampled at the end of each of `periods` map
+/// periods: (time since the disturbance (s), the deviation of v, p, r, φ, each over its
+/// scale, as a Euclidean norm relative to h). The simulated decay that the tests hold the
+/// exponents to.
+///
+/// # Errors
+/// A diverging simulation; an approach too short for the map.
+pub fn lateral_deviation<V: Vehicle>(
+    v: &V,
+    sim: &SimSettings,
+    s: &StabilitySettings,
+    i: usize,
+    periods: usize,
+) -> Result<Vec<(f64, f64)>, SimError> {
+    let h = sim.dt_vehicle_s;
+    let period = v.oscillation_period_s(1.0).unwrap_or(s.map_s);
+    let map_s = (period / h).round().max(1.0) * h;
+    let approach = (s.approach_s / map_s).ceil() * map_s;
+    let run = straight_approach(v, sim, "maneuvers.stability.approach_s", approach)?;
+    let speed = run.state()[6].abs().max(0.1);
+    let length = 2.0 * v.hull().p.semi_major_m;
+    let scale = |i: usize| match i {
+        6..=8 => speed,
+        9..=11 => speed / length,
+        _ => 1.0,
+    };
+    let dx = s.relative_disturbance * scale(i);
+    let t0 = run.time_s();
+    let (mut base, mut moved) = (run.clone(), run);
+    moved.disturb(i, dx);
+    let mut out = Vec::with_capacity(periods);
+    for k in 1..=periods {
+        let t = t0 + k as f64 * map_s;
+        base.advance(t, &mut straight_input)?;
+        moved.advance(t, &mut straight_input)?;
+        let (a, b) = (base.state(), moved.state());
+        let norm = LATERAL[..4]
+            .iter()
+            .map(|&j| ((b[j] - a[j]) / scale(j)).powi(2))
+            .sum::<f64>()
+            .sqrt()
+            / s.relative_disturbance;
+        out.push((k as f64 * map_s, norm));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn eigenvalues_of_a_rotation_and_a_diagonal() {
+        let mut e = eigenvalues(&[vec![0.0, -2.0], vec![2.0, 0.0]]);
+        e.sort_by(|a, b| a.1.total_cmp(&b.1));
+        assert_relative_eq!(e[0].0, 0.0, epsilon = 1e-14);
+        assert_relative_eq!(e[0].1, -2.0, epsilon = 1e-14);
+        assert_relative_eq!(e[1].1, 2.0, epsilon = 1e-14);
+        let mut d = eigenvalues(&[vec![0.5, 0.0], vec![0.0, 0.25]]);
+        d.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert_relative_eq!(d[0].0, 0.25, epsilon = 1e-14);
+        assert_relative_eq!(d[1].0, 0.5, epsilon = 1e-14);
+    }
+}
