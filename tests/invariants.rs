@@ -326,3 +326,26 @@ fn the_links_move_the_tails_centroid_its_inertia_and_the_servos_load_together() 
     let shipped = parts(&load("tendon", &[]));
     assert_relative_eq!(shipped.1, 1.27e-3, max_relative = 0.02);
 }
+
+/// The Munk factor is a property of the hull (docs/model.md §3.4): it scales the hull's own
+/// Munk moment, not the tail's or the fins' added mass. Its effect on the yaw and pitch moment
+/// of an oblique flow is therefore the same in both vehicles, which share the hull; were it
+/// applied to each vehicle's whole added mass (strips included) the two would differ by the
+/// tail's and the fins' share (6.45 against 5.50 kg of Munk coefficient).
+#[test]
+fn the_munk_factor_moves_the_same_hull_moment_in_both_vehicles() {
+    let nu: Nu = Nu::from_column_slice(&[0.5, 0.08, -0.05, 0.0, 0.0, 0.0]);
+    let moment = |name: &str, f: &str| {
+        let cfg = load(name, &[&format!("hull.munk_moment_factor={f}")]);
+        cfg.model.hull().lift_force(&nu)
+    };
+    let mut effects = Vec::new();
+    for name in ["tendon", "propeller"] {
+        let (lo, hi) = (moment(name, "0.8"), moment(name, "1.0"));
+        effects.push([hi[4] - lo[4], hi[5] - lo[5]]);
+    }
+    for k in 0..2 {
+        assert!(effects[0][k].abs() > 1e-4, "{effects:?}");
+        assert_relative_eq!(effects[0][k], effects[1][k], max_relative = 1e-12);
+    }
+}
