@@ -184,10 +184,10 @@ fn coverage_under_model_error_over_40_seeds() {
     check_own_model(40);
 }
 
-/// The shipped study itself, `studies/fit_surge.toml` unchanged but for its data path, on the
-/// softer-servo data made like the shipped runs (five 40 s runs at 20 Hz, 0.625 / 3.125 ms
+/// The shipped study itself, `studies/fit_surge.toml` unchanged but for its data path (and without its step refinement), on the
+/// softer-servo data made like the shipped runs (five 40 s runs at 20 Hz, 0.3125 / 1.5625 ms
 /// steps, seed 2026): it reports misfit, and its headline β interval, the jackknife's, is several
-/// times wider than the linearised one (which misses the truth by 0.006 here) and covers it.
+/// times wider than the linearised one (which misses the truth here) and covers it.
 #[test]
 #[ignore = "slow tier: the shipped study at its 1.25 / 6.25 ms steps (about 10 s)"]
 fn fit_surge_on_data_from_a_softer_servo_reports_misfit_and_covers_beta() {
@@ -199,8 +199,8 @@ fn fit_surge_on_data_from_a_softer_servo_reports_misfit_and_covers_beta() {
         .collect();
     sets.extend(SOFT_SERVO.iter().map(|s| (*s).to_string()));
     sets.extend([
-        "sim.dt_fast_s=0.000625".into(),
-        "sim.dt_vehicle_s=0.003125".into(),
+        "sim.dt_fast_s=0.0003125".into(),
+        "sim.dt_vehicle_s=0.0015625".into(),
     ]);
     let truth = VehicleConfig::load("tendon", &sets).unwrap();
     let plan: Vec<SynthRun> = robosalmon::ident::model::default_plan()
@@ -213,7 +213,11 @@ fn fit_surge_on_data_from_a_softer_servo_reports_misfit_and_covers_beta() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/fit_surge.toml"),
     )
     .unwrap()
-    .replace("tank_tests/surge_runs.csv", "runs.csv");
+    .replace("tank_tests/surge_runs.csv", "runs.csv")
+    // At the study's starting steps only: refining them under misfit (the standard errors
+    // are small, so a step's error is many of them) would take minutes and is not what this
+    // test checks.
+    .replace("refine_steps = true\n", "");
     let id = Identification::from_text(&tmp.path().join("fit_surge.toml"), &study).unwrap();
     let f = fit(&id).unwrap();
     let h = f.headline[2].ci95;
