@@ -420,7 +420,9 @@ fn every_study_kind_writes_a_report_that_rebuilds_from_its_tables() {
             let text: String = std::fs::read_to_string(&s)
                 .unwrap()
                 .lines()
-                .filter(|l| !l.starts_with("set = [\"sim.dt_fast_s"))
+                // At the default steps the step check is what it is: the refinement the
+                // shipped study asks for would halve them three times.
+                .filter(|l| !l.starts_with("set = [\"sim.dt_fast_s") && *l != "refine_steps = true")
                 .map(|l| match l {
                     "starts = 6" => "starts = 2",
                     "refine = 2" => "refine = 1",

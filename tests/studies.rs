@@ -540,7 +540,7 @@ fn every_shipped_study_file_parses_and_runs_at_a_tiny_budget() {
         let text = std::fs::read_to_string(dir.join(name)).unwrap();
         // Cheaper settings, each a whole-line edit of the shipped text (a missing line is no
         // edit): identifications start once, iterate a little at the default steps and skip
-        // their profiles; uncertain designs take two samples.
+        // their profiles and the step refinement; uncertain designs take two samples.
         let small: String = text
             .lines()
             .map(|l| {
@@ -549,7 +549,7 @@ fn every_shipped_study_file_parses_and_runs_at_a_tiny_budget() {
                     "starts" => "starts = 1".to_string(),
                     "refine" => "refine = 0".to_string(),
                     "max_iterations" => "max_iterations = 3".to_string(),
-                    "profile" => String::new(),
+                    "profile" | "refine_steps" => String::new(),
                     "samples" => "samples = 2".to_string(),
                     "set" if l.contains("sim.dt_fast_s") => String::new(),
                     _ => l.to_string(),
