@@ -349,3 +349,36 @@ fn the_munk_factor_moves_the_same_hull_moment_in_both_vehicles() {
         assert_relative_eq!(effects[0][k], effects[1][k], max_relative = 1e-12);
     }
 }
+
+/// A straight tail at rest in still water gets no force, and in a straight stream with the
+/// tail held straight the only force is along −x (no side force or yaw moment: a sign or
+/// symmetry error in the tail's forces would show here).
+#[test]
+fn a_straight_tail_at_rest_gets_no_force_and_in_a_stream_only_a_drag() {
+    let cfg = load("tendon", &[]);
+    let Model::Tendon(v) = &cfg.model else {
+        unreachable!()
+    };
+    let still = Input {
+        throttle: 0.0,
+        steer: 0.0,
+        servo_rad: None,
+        switch: None,
+    };
+    for (u, drag) in [(0.0, false), (0.5, true)] {
+        let nu = Nu::from_column_slice(&[u, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let mut x = Default::default();
+        for k in 0..200 {
+            let o = v.fast_step(&mut x, &still, k as f64 * 5e-3, &nu, 5e-3);
+            let t = v.tau(&nu, &o);
+            for i in 1..6 {
+                assert!(t[i].abs() < 1e-12, "u {u}: component {i} = {}", t[i]);
+            }
+            if drag {
+                assert!(t[0] < -1e-3, "u {u}: X = {}", t[0]);
+            } else {
+                assert!(t[0].abs() < 1e-12, "u {u}: X = {}", t[0]);
+            }
+        }
+    }
+}
