@@ -71,6 +71,12 @@ fn halving_both_steps_changes_every_headline_metric_by_less_than_one_percent() {
                     _ => b.abs(),
                 };
                 let change = (a - b).abs() / scale;
+                // For the record (the README's "Step sizes" quotes the largest).
+                eprintln!(
+                    "{name} {}.{key}: {:.3} % at half the steps",
+                    which.name(),
+                    100.0 * change
+                );
                 let allowed = if *key == "lateral_exponent_per_s" {
                     0.02
                 } else {
