@@ -382,3 +382,59 @@ fn a_straight_tail_at_rest_gets_no_force_and_in_a_stream_only_a_drag() {
         }
     }
 }
+
+/// Every derived value names what it derives from, and nothing else moves it: each numeric key
+/// of the shipped vehicles is moved by 1 % (an integer by one) and the vehicle rebuilt; a
+/// derived value changes exactly when the moved key is one of its listed inputs (the net
+/// buoyancy of a vehicle whose mass is derived stays 0 whatever its inputs do: it is checked
+/// one way only).
+#[test]
+fn a_derived_value_moves_with_its_listed_inputs_and_nothing_else() {
+    use robosalmon::config::keys::DERIVED;
+    use robosalmon::config::VehicleSpec;
+    for name in ["tendon", "propeller"] {
+        let base = load(name, &[]);
+        let kind = base.kind();
+        let keys = VehicleSpec::load(name).unwrap().keys(&[]).unwrap();
+        let mut moved_any = 0;
+        for k in keys
+            .iter()
+            .filter(|k| !matches!(k.stated, robosalmon::config::Stated::Derived { .. }))
+        {
+            let text = match &k.value {
+                toml::Value::Float(v) if *v != 0.0 => format!("{}={}", k.key, v * 1.01),
+                toml::Value::Float(_) => format!("{}=0.001", k.key),
+                toml::Value::Integer(i) => format!("{}={}", k.key, i + 1),
+                _ => continue,
+            };
+            let Ok(moved) = VehicleConfig::load(name, std::slice::from_ref(&text)) else {
+                continue;
+            };
+            moved_any += 1;
+            for d in DERIVED.iter().filter(|d| d.kinds.contains(&kind)) {
+                let (Some(a), Some(b)) = ((d.value)(&base.model), (d.value)(&moved.model)) else {
+                    continue;
+                };
+                let changed = (a - b).abs() > 1e-12 * a.abs().max(1e-9);
+                let listed = d.from.contains(&k.key.as_str());
+                if d.key == "hull.net_buoyancy_n" {
+                    assert!(
+                        !changed || listed,
+                        "{name}: {text} moves {} ({a} -> {b})",
+                        d.key
+                    );
+                } else {
+                    assert_eq!(
+                        changed,
+                        listed,
+                        "{name}: {text} {} {} ({a} -> {b}), which lists {:?}",
+                        if changed { "moves" } else { "does not move" },
+                        d.key,
+                        d.from
+                    );
+                }
+            }
+        }
+        assert!(moved_any > 40, "{name}: only {moved_any} keys moved");
+    }
+}

@@ -65,16 +65,23 @@ const FIN_PLANFORM: &[&str] = &[
     "tail.fin_span_m",
     "tail.fin_chord_m",
 ];
-const TAIL_MASS: &[&str] = &[
-    "tail.mass_kg",
-    "tail.joints",
-    "tail.link_length_m",
-    "tail.peduncle_depth_m",
-    "tail.fin_span_m",
-    "tail.fin_chord_m",
-    "tail.fin_thickness_m",
-    "tail.fin_density_kg_m3",
-];
+/// The inputs of the tail's mass distribution (`model/tail_mass.rs`), with any further ones.
+macro_rules! tail_mass_inputs {
+    ($($extra:literal),*) => {
+        &[
+            "tail.mass_kg",
+            "tail.joints",
+            "tail.link_length_m",
+            "tail.peduncle_depth_m",
+            "tail.fin_span_m",
+            "tail.fin_chord_m",
+            "tail.fin_thickness_m",
+            "tail.fin_density_kg_m3",
+            $($extra),*
+        ]
+    };
+}
+const TAIL_MASS: &[&str] = tail_mass_inputs!();
 
 /// The tail's mass of a tendon vehicle.
 fn tail_of(m: &Model) -> Option<&crate::model::tail_mass::TailMass> {
@@ -143,7 +150,8 @@ pub const DERIVED: &[DerivedValue] = &[
     DerivedValue {
         key: "tail.centroid_x_m",
         kinds: TENDON,
-        from: TAIL_MASS,
+        // Body x: measured from the stern, at −a.
+        from: tail_mass_inputs!("hull.semi_major_m"),
         how: "body x of the tail's centre of mass: the links' mass (m_t − m_f) spread along n·l behind the stern, the fin's at its planform's centroid",
         formula: "the links' and the fin's centroids weighted by their masses: set one of those",
         measured: false,
@@ -161,15 +169,7 @@ pub const DERIVED: &[DerivedValue] = &[
     DerivedValue {
         key: "servo.load_inertia_kg_m2",
         kinds: TENDON,
-        from: &[
-            "tail.mass_kg",
-            "tail.joints",
-            "tail.link_length_m",
-            "tail.fin_span_m",
-            "tail.fin_chord_m",
-            "tendon.arm_radius_m",
-            "tendon.offset_m",
-        ],
+        from: tail_mass_inputs!("tendon.arm_radius_m", "tendon.offset_m"),
         how: "(r/b_t)² J_Θ: the bending tail reflected through the tendons to the servo's output shaft at the straight tail (horn ≈ 1e-6 kg·m² left out)",
         formula: "(r/b_t)² J_Θ of the tail: set one of those",
         measured: false,
