@@ -63,7 +63,7 @@ pub enum SimError {
     Param(#[from] ParamError),
 }
 
-/// Resource limits, checked before any work starts (README, "Guarantees").
+/// Resource limits, checked before any work starts (docs/guide.md, "Guarantees").
 pub mod limits {
     /// Stored trajectory rows per simulated run.
     pub const MAX_ROWS: f64 = 1e7;

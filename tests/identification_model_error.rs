@@ -6,7 +6,7 @@
 //! interval (the resampling one under misfit) covers the true β in at least 80 % of them.
 //! The same set-up on data of the fitted model itself raises no misfit and keeps the
 //! linearised interval as the headline. Both checks run over 40 seeds in the slow tier
-//! (`cargo test --release -- --ignored`, which CI runs), printing the rates the README's table
+//! (`cargo test --release -- --ignored`, which CI runs), printing the rates the table of docs/guide.md
 //! quotes (docs/model.md §10.7); the fast tier has the cheaper identification tests of
 //! `tests/identification.rs`.
 
@@ -222,7 +222,7 @@ fn fit_surge_on_data_from_a_softer_servo_reports_misfit_and_covers_beta() {
     let f = fit(&id).unwrap();
     let h = f.headline[2].ci95;
     let lb: Vec<f64> = f.goodness.blocks.iter().map(|b| b.ljung_box_z).collect();
-    // For the record (the README quotes these).
+    // For the record (docs/guide.md quotes these).
     eprintln!(
         "fit_surge on softer-servo data: χ²/ν {:.3}; hull C_D {:.4}, fin C_D {:.4}, β {:.4} ± {:.4} (linearised), headline {} [{:.4}, {:.4}]; Ljung–Box z {:.1}–{:.1}; {} evaluations in {:.1} s; {}",
         f.goodness.reduced_chi2,

@@ -20,7 +20,7 @@ fn metric(m: &Metrics, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("no metric {key}"))
 }
 
-/// The headline metrics of each manoeuvre (the ones named in the README's table).
+/// The headline metrics of each manoeuvre (the ones named in the table of docs/guide.md).
 fn headline(which: Maneuver) -> &'static [&'static str] {
     match which {
         Maneuver::Step => &["rise_time_s", "overshoot_pct", "settling_time_s"],
@@ -53,8 +53,7 @@ fn headline(which: Maneuver) -> &'static [&'static str] {
 /// compared in percentage points of the step for the same reason. The lateral exponent, an
 /// eigenvalue of the straight run, converges more slowly: for the tendon drive it is
 /// −0.2127, −0.2101 and −0.2097 /s at the default, half and quarter steps (the default step
-/// 1.4 % off the quarter step's value, the half step 0.15 %), so it is held to 2 % (README,
-/// model limitations).
+/// 1.4 % off the quarter step's value, the half step 0.15 %), so it is held to 2 % (docs/limitations.md).
 #[test]
 fn halving_both_steps_changes_every_headline_metric_by_less_than_one_percent() {
     for name in ["tendon", "propeller"] {
@@ -71,7 +70,7 @@ fn halving_both_steps_changes_every_headline_metric_by_less_than_one_percent() {
                     _ => b.abs(),
                 };
                 let change = (a - b).abs() / scale;
-                // For the record (the README's "Step sizes" quotes the largest).
+                // For the record (docs/guide.md's "Step sizes" quotes the largest).
                 eprintln!(
                     "{name} {}.{key}: {:.3} % at half the steps",
                     which.name(),

@@ -1,5 +1,6 @@
-//! The README works as written. Every fenced block of README.md is checked by its info
-//! string:
+//! The README and the documents it sends a user to work as written. Every fenced block of
+//! README.md, docs/guide.md, docs/results.md and docs/limitations.md is checked, in that
+//! order, by its info string:
 //!
 //! - `sh`: each command runs, in order, in a fresh folder set up by `robosalmon init` (the
 //!   built-in data files and example studies), and must succeed. `cargo run --release -- ARGS`
@@ -19,14 +20,15 @@
 use std::path::Path;
 use std::process::Command;
 
-/// One fenced block: its first line's number, its info string and its text.
+/// One fenced block: its file, its first line's number, its info string and its text.
 struct Block {
+    file: &'static str,
     line: usize,
     info: String,
     body: String,
 }
 
-fn blocks(readme: &str) -> Vec<Block> {
+fn blocks(file: &'static str, readme: &str) -> Vec<Block> {
     let mut out = Vec::new();
     let mut open: Option<Block> = None;
     for (i, l) in readme.lines().enumerate() {
@@ -35,6 +37,7 @@ fn blocks(readme: &str) -> Vec<Block> {
                 Some(b) => out.push(b),
                 None => {
                     open = Some(Block {
+                        file,
                         line: i + 1,
                         info: rest.trim().to_string(),
                         body: String::new(),
@@ -46,7 +49,7 @@ fn blocks(readme: &str) -> Vec<Block> {
             b.body.push('\n');
         }
     }
-    assert!(open.is_none(), "README.md: a fenced block is not closed");
+    assert!(open.is_none(), "{file}: a fenced block is not closed");
     out
 }
 
@@ -115,7 +118,7 @@ fn quick(mut args: Vec<String>) -> Vec<String> {
 
 fn run_shell(cwd: &Path, b: &Block) {
     for cmd in commands(&b.body) {
-        let what = format!("README.md:{}", b.line);
+        let what = format!("{}:{}", b.file, b.line);
         let words: Vec<&str> = cmd.iter().map(String::as_str).collect();
         match words.as_slice() {
             ["cargo", "run", "--release", "--", ..] => {
@@ -138,12 +141,12 @@ fn check_mpi(b: &Block) {
                 && cmd
                     .last()
                     .is_some_and(|s| Path::new(env!("CARGO_MANIFEST_DIR")).join(s).is_file()));
-        assert!(ok, "README.md:{}: unexpected MPI command `{line}`", b.line);
+        assert!(ok, "{}:{}: unexpected MPI command `{line}`", b.file, b.line);
     }
 }
 
 fn check_toml(cwd: &Path, b: &Block, n: usize) {
-    let what = format!("README.md:{}", b.line);
+    let what = format!("{}:{}", b.file, b.line);
     let table: toml::Table = b
         .body
         .parse()
@@ -173,11 +176,18 @@ fn check_toml(cwd: &Path, b: &Block, n: usize) {
     }
 }
 
+/// The README and the documents it sends a user to, in the order their commands run (the
+/// guide's fit before its next-test study).
+const DOCUMENTS: [&str; 4] = [
+    "README.md",
+    "docs/guide.md",
+    "docs/results.md",
+    "docs/limitations.md",
+];
+
 #[test]
 #[ignore = "slow tier: every command and snippet of the README, studies at budget 6 (about 75 s)"]
 fn every_command_and_snippet_of_the_readme_works() {
-    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
-        .expect("README.md");
     let tmp = tempfile::tempdir().unwrap();
     let cwd = tmp.path().join("work");
     robosalmon(
@@ -185,7 +195,14 @@ fn every_command_and_snippet_of_the_readme_works() {
         &["init".into(), cwd.to_string_lossy().into()],
         "init",
     );
-    let all = blocks(&readme);
+    let all: Vec<Block> = DOCUMENTS
+        .iter()
+        .flat_map(|f| {
+            let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(f))
+                .unwrap_or_else(|e| panic!("{f}: {e}"));
+            blocks(f, &text)
+        })
+        .collect();
     let (mut shell, mut snippets) = (0, 0);
     for (n, b) in all.iter().enumerate() {
         match b.info.as_str() {
@@ -200,8 +217,8 @@ fn every_command_and_snippet_of_the_readme_works() {
             }
             "text" => {}
             other => panic!(
-                "README.md:{}: fenced block with info string `{other}`; use sh, sh mpi, toml, toml partial or text",
-                b.line
+                "{}:{}: fenced block with info string `{other}`; use sh, sh mpi, toml, toml partial or text",
+                b.file, b.line
             ),
         }
     }

@@ -367,14 +367,14 @@ fn the_joint_calibration_runs_both_vehicles_on_one_hull() {
         .is_some_and(|a| a.range.is_some()));
 }
 
-/// The defaults are the joint calibration's result (README, "Calibration to the Seed") on the
+/// The defaults are the joint calibration's result (docs/results.md, "Calibration to the Seed") on the
 /// model before its lifting surfaces took their inflow angle (docs/model.md §5.4). On the
 /// model as it is, each of the Seed's five orderings holds and the tendon drive's two numbers
 /// are reached; the propeller vehicle's two are missed (its stabilisers' stalled normal force
 /// now stands normal to the plate: radius 1.35 → 1.94 m, overshoot 42 → 34 %) until the
 /// calibration is repeated inside corrected ranges. The misses are listed here, so that a
 /// recalibration that reaches them, or a change that loses another number, fails this test
-/// until the README's findings are updated.
+/// until docs/results.md's findings are updated.
 const MISSED_UNTIL_RECALIBRATED: [(robosalmon::config::VehicleKind, &str); 2] = [
     (
         robosalmon::config::VehicleKind::Propeller,

@@ -186,7 +186,7 @@ fn val_remus100_the_shipped_steps_are_converged() {
 #[test]
 fn val_remus100_the_mss_strip_sum_is_a_stated_departure_from_the_integral() {
     // PVS sums 21 cross-flow stations at L/20 (5 % more than the length); the midpoint rule
-    // integrates the length. The README's "Other vehicles" quotes the difference.
+    // integrates the length. docs/guide.md, "Other vehicles", quotes the difference.
     let mss = vehicle("remus100_fossen.toml", &[]);
     let mid = vehicle(
         "remus100_fossen.toml",

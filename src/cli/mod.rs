@@ -36,7 +36,7 @@ pub fn is_coordinator(c: &Cluster) -> bool {
 }
 
 /// A run that finished but whose result is not a success: the exit code says which
-/// (README, "Exit codes").
+/// (docs/guide.md, "Exit codes").
 #[derive(Debug)]
 pub struct Verdict {
     /// The process's exit code.

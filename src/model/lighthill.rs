@@ -11,7 +11,7 @@
 //! ```
 //!
 //! The integral (fluid-momentum) terms of Lighthill's P and Q average to zero over a steady
-//! cycle and are dropped, as the Seed's tail-tip model implies (README, model limitations).
+//! cycle and are dropped, as the Seed's tail-tip model implies (docs/limitations.md).
 //! The vehicle's own surge, sway and yaw enter through V (computed by the vehicle).
 
 /// Virtual mass per unit length at the trailing edge, m = β (π/4) ρ s² (kg/m).

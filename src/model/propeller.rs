@@ -17,7 +17,7 @@
 //! Interpolation is linear. An open-water curve is continued linearly beyond its last J, so
 //! thrust falls through zero and turns negative past the zero-thrust advance ratio instead of
 //! staying at the last tabulated value (docs/model.md §5.2); below J = 0 it is held. A
-//! measured table is clamped to its rpm range (README, model limitations).
+//! measured table is clamped to its rpm range (docs/limitations.md).
 
 use std::path::Path;
 

@@ -18,7 +18,7 @@
 //! load torque is divided by η_g when the motor drives the load and multiplied by η_g when the
 //! load drives the motor (the tail springing back).
 //!
-//! Simplifications (README, model limitations): the servo's deadband and its digital update
+//! Simplifications (docs/limitations.md): the servo's deadband and its digital update
 //! rate are not modelled (the PID is continuous).
 
 use nalgebra::SVector;

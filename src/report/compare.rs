@@ -253,7 +253,7 @@ pub fn sections(
         2,
         "Vehicle parameters and their provenance".into(),
     ));
-    doc.push(Block::Para("Tags as in docs/model.md §0: S sourced, D derived, E estimate; a range is the physical range the value must stay in; \"calibrated\" values were fitted to the Seed's results inside their ranges (README, Calibration to the Seed).".into()));
+    doc.push(Block::Para("Tags as in docs/model.md §0: S sourced, D derived, E estimate; a range is the physical range the value must stay in; \"calibrated\" values were fitted to the Seed's results inside their ranges (docs/results.md, \"Calibration to the Seed\").".into()));
     // Values that differ between vehicles sharing a key.
     if s.vehicles.len() > 1 {
         let mut keys: Vec<&str> = Vec::new();
