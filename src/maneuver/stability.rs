@@ -18,8 +18,8 @@
 //! the depth (longitudinal) left out when the motion does not depend on them (their column is
 //! the unit vector, their multiplier 1) and kept when an autopilot holds them (the exponents
 //! are then the closed loop's); the position in the horizontal plane is always left out. Re λ < 0 for every
-//! exponent: a disturbance of the straight run dies out. The sway–yaw block alone (roll held
-//! at the straight run's) gives the classical index: λ₁λ₂ is the determinant of the sway–yaw
+//! exponent: a disturbance of the straight run dies out. The sway–yaw block of the lateral map
+//! alone (rows and columns v, r: roll's coupling left out) gives the classical index: λ₁λ₂ is the determinant of the sway–yaw
 //! generator M⁻¹ ∂F/∂(v, r), whose sign is that of C = Y_v N_r − N_v (Y_r − m u) (Abkowitz
 //! 1964, *Lectures on Ship Hydrodynamics*, §4; Fossen 2021 §7.1), made dimensionless by
 //! (L/U)². Named simplifications: the actuators' own state (servo, motor) is not disturbed
@@ -76,7 +76,8 @@ pub struct StabilityMetrics {
     /// Largest real part of the longitudinal exponents (surge, heave, pitch, pitch angle;
     /// 1/s).
     pub longitudinal_exponent_per_s: f64,
-    /// Larger real part of the two sway–yaw exponents with roll held (1/s).
+    /// Larger real part of the two exponents of the lateral map's sway–yaw block (rows and
+    /// columns v, r; roll's coupling left out; 1/s).
     pub sway_yaw_exponent_per_s: f64,
     /// Sway–yaw stability index λ₁λ₂ (L/U)² (–), L the hull length: the determinant of the
     /// sway–yaw generator, of the sign of Y_v N_r − N_v (Y_r − m u) (Abkowitz 1964); with
@@ -93,6 +94,65 @@ const LONGITUDINAL: [usize; 5] = [6, 8, 10, 4, 2];
 /// A complex number as (re, im), enough for the eigenvalues here.
 type Complex = (f64, f64);
 
+/// The straight run the analysis linearises about: the approach at full throttle, the map
+/// period, and the scales of the disturbances.
+struct Straight<'v, V: Vehicle> {
+    /// The run at the end of the approach, at `t0`.
+    run: crate::sim::Run<'v, V>,
+    /// The same run one map period on.
+    base: crate::sim::Run<'v, V>,
+    t0: f64,
+    /// The map period: one beat (or `map_s`), in whole vehicle steps (s).
+    map_s: f64,
+    /// Mean surge speed over that period (m/s).
+    speed: f64,
+    /// Hull length (m).
+    length: f64,
+}
+
+impl<'v, V: Vehicle> Straight<'v, V> {
+    fn new(v: &'v V, sim: &SimSettings, s: &StabilitySettings) -> Result<Self, SimError> {
+        let h = sim.dt_vehicle_s;
+        let period = v.oscillation_period_s(1.0).unwrap_or(s.map_s);
+        let steps = (period / h).round().max(1.0);
+        let map_s = steps * h;
+        let approach = (s.approach_s / map_s).ceil() * map_s;
+        if approach < 2.0 * map_s {
+            return Err(too_short(
+                "maneuvers.stability.approach_s",
+                s.approach_s,
+                &format!("must span at least two map periods ({map_s} s each)"),
+            ));
+        }
+        let run = straight_approach(v, sim, "maneuvers.stability.approach_s", approach)?;
+        let t0 = run.time_s();
+        let mut base = run.clone();
+        base.advance(t0 + map_s, &mut straight_input)?;
+        let traj = base.trajectory();
+        let n0 = traj.len() - steps as usize - 1;
+        let speed = traj.nu[n0..].iter().skip(1).map(|n| n[0]).sum::<f64>() / steps;
+        Ok(Self {
+            run,
+            base,
+            t0,
+            map_s,
+            speed,
+            length: 2.0 * v.hull().p.semi_major_m,
+        })
+    }
+
+    /// The scale of state `i` of x = [η; ν]: U for velocities, U/L for rates, 1 for angles
+    /// and positions.
+    fn scale(&self, i: usize) -> f64 {
+        let u = self.speed.abs().max(0.1);
+        match i {
+            6..=8 => u,
+            9..=11 => u / self.length,
+            _ => 1.0,
+        }
+    }
+}
+
 /// The straight run's stability (module doc).
 ///
 /// # Errors
@@ -102,40 +162,16 @@ pub fn stability<V: Vehicle>(
     sim: &SimSettings,
     s: &StabilitySettings,
 ) -> Result<(StabilityMetrics, Trajectory), SimError> {
-    let h = sim.dt_vehicle_s;
-    let period = v.oscillation_period_s(1.0).unwrap_or(s.map_s);
-    let steps = (period / h).round().max(1.0);
-    let map_s = steps * h;
-    let approach = (s.approach_s / map_s).ceil() * map_s;
-    if approach < 2.0 * map_s {
-        return Err(too_short(
-            "maneuvers.stability.approach_s",
-            s.approach_s,
-            &format!("must span at least two map periods ({map_s} s each)"),
-        ));
-    }
-    let run = straight_approach(v, sim, "maneuvers.stability.approach_s", approach)?;
-    let t0 = run.time_s();
-    let mut base = run.clone();
-    base.advance(t0 + map_s, &mut straight_input)?;
-    let traj = base.trajectory();
-    let n0 = traj.len() - steps as usize - 1;
-    let speed = traj.nu[n0..].iter().skip(1).map(|n| n[0]).sum::<f64>() / steps;
-    let length = 2.0 * v.hull().p.semi_major_m;
-    let scale = |i: usize| match i {
-        6..=8 => speed.abs().max(0.1),
-        9..=11 => speed.abs().max(0.1) / length,
-        _ => 1.0,
-    };
+    let st = Straight::new(v, sim, s)?;
     let map = |states: &[usize]| -> Result<Vec<Vec<f64>>, SimError> {
         let n = states.len();
         let mut p = vec![vec![0.0; n]; n];
         for (j, &sj) in states.iter().enumerate() {
-            let dx = s.relative_disturbance * scale(sj);
+            let dx = s.relative_disturbance * st.scale(sj);
             let end = |sign: f64| -> Result<nalgebra::SVector<f64, 12>, SimError> {
-                let mut r = run.clone();
+                let mut r = st.run.clone();
                 r.disturb(sj, sign * dx);
-                r.advance(t0 + map_s, &mut straight_input)?;
+                r.advance(st.t0 + st.map_s, &mut straight_input)?;
                 Ok(r.state())
             };
             let (a, b) = (end(1.0)?, end(-1.0)?);
@@ -148,7 +184,7 @@ pub fn stability<V: Vehicle>(
     let exponents = |p: &[Vec<f64>]| -> Vec<Complex> {
         eigenvalues(p)
             .into_iter()
-            .map(|(re, im)| (re.hypot(im).ln() / map_s, im.atan2(re) / map_s))
+            .map(|(re, im)| (re.hypot(im).ln() / st.map_s, im.atan2(re) / st.map_s))
             .collect()
     };
     let slowest = |l: &[Complex]| {
@@ -157,26 +193,31 @@ pub fn stability<V: Vehicle>(
             |a, b| if b.0 > a.0 { b } else { a },
         )
     };
-    let lateral = exponents(&without_neutral(map(&LATERAL)?));
+    let lateral_map = map(&LATERAL)?;
+    // The sway–yaw block of the lateral map (rows and columns v, r): the same runs.
+    let sway_yaw = exponents(&[
+        vec![lateral_map[0][0], lateral_map[0][2]],
+        vec![lateral_map[2][0], lateral_map[2][2]],
+    ]);
+    let lateral = exponents(&without_neutral(lateral_map));
     let longitudinal = exponents(&without_neutral(map(&LONGITUDINAL)?));
-    let sway_yaw = exponents(&map(&[7, 11])?);
     let (lat, lat_im) = slowest(&lateral);
     // λ₁λ₂: for a complex pair |λ|², for two real exponents their product.
     let det = {
         let ((a, b), (c, d)) = (sway_yaw[0], sway_yaw[1]);
         a * c - b * d
     };
-    let u = speed.abs().max(1e-9);
+    let u = st.speed.abs().max(1e-9);
     let metrics = StabilityMetrics {
-        straight_speed_m_s: speed,
+        straight_speed_m_s: st.speed,
         lateral_exponent_per_s: lat,
         lateral_time_constant_s: if lat < 0.0 { -1.0 / lat } else { f64::NAN },
         lateral_frequency_hz: lat_im.abs() / (2.0 * std::f64::consts::PI),
         longitudinal_exponent_per_s: slowest(&longitudinal).0,
         sway_yaw_exponent_per_s: slowest(&sway_yaw).0,
-        sway_yaw_index: det * (length / u).powi(2),
+        sway_yaw_index: det * (st.length / u).powi(2),
     };
-    Ok((metrics, base.trajectory().clone()))
+    Ok((metrics, st.base.trajectory().clone()))
 }
 
 /// The map without its last state (the heading or the depth) when the motion does not depend
@@ -233,35 +274,23 @@ pub fn lateral_deviation<V: Vehicle>(
     i: usize,
     periods: usize,
 ) -> Result<Vec<(f64, f64)>, SimError> {
-    let h = sim.dt_vehicle_s;
-    let period = v.oscillation_period_s(1.0).unwrap_or(s.map_s);
-    let map_s = (period / h).round().max(1.0) * h;
-    let approach = (s.approach_s / map_s).ceil() * map_s;
-    let run = straight_approach(v, sim, "maneuvers.stability.approach_s", approach)?;
-    let speed = run.state()[6].abs().max(0.1);
-    let length = 2.0 * v.hull().p.semi_major_m;
-    let scale = |i: usize| match i {
-        6..=8 => speed,
-        9..=11 => speed / length,
-        _ => 1.0,
-    };
-    let dx = s.relative_disturbance * scale(i);
-    let t0 = run.time_s();
-    let (mut base, mut moved) = (run.clone(), run);
+    let st = Straight::new(v, sim, s)?;
+    let dx = s.relative_disturbance * st.scale(i);
+    let (mut base, mut moved) = (st.run.clone(), st.run.clone());
     moved.disturb(i, dx);
     let mut out = Vec::with_capacity(periods);
     for k in 1..=periods {
-        let t = t0 + k as f64 * map_s;
+        let t = st.t0 + k as f64 * st.map_s;
         base.advance(t, &mut straight_input)?;
         moved.advance(t, &mut straight_input)?;
         let (a, b) = (base.state(), moved.state());
         let norm = LATERAL[..4]
             .iter()
-            .map(|&j| ((b[j] - a[j]) / scale(j)).powi(2))
+            .map(|&j| ((b[j] - a[j]) / st.scale(j)).powi(2))
             .sum::<f64>()
             .sqrt()
             / s.relative_disturbance;
-        out.push((k as f64 * map_s, norm));
+        out.push((k as f64 * st.map_s, norm));
     }
     Ok(out)
 }
