@@ -19,8 +19,7 @@
 //! wake; the part of its span outside the jet sees the free stream (the two parts are summed
 //! strip-wise, Brix 1993; the MMG model's partial immersion, Yasukawa & Yoshimura 2015). The
 //! inflow-angle term is the rudder's contribution to sway and yaw damping. Söding's lift
-//! factor for a jet narrower than the chord (≈ 0.9 here) is not applied (README, model
-//! limitations).
+//! factor for a jet narrower than the chord (≈ 0.9 here) is not applied (docs/limitations.md).
 
 use serde::{Deserialize, Serialize};
 
@@ -159,20 +158,28 @@ pub fn lift_coefficient(
     stall_rad: f64,
     stalled_normal_force: f64,
 ) -> f64 {
-    let sigma = stall_blend(alpha_rad, stall_rad);
-    let (s, c) = alpha_rad.sin_cos();
-    (1.0 - sigma) * lift_slope_per_rad * alpha_rad + sigma * stalled_normal_force * s * c
+    lift_and_drag_coefficients(
+        alpha_rad,
+        lift_slope_per_rad,
+        stall_rad,
+        stalled_normal_force,
+        0.0,
+        1.0,
+        1.0,
+    )
+    .0
 }
 
-/// Drag coefficient with stall, blended as the lift is: attached, the parasitic drag and the
-/// induced drag of the linear lift, C_D0 + (C_Lα α)²/(π e AR); stalled, the parasitic drag
-/// and the drag part C_D,max sin²α of the plate's normal force C_D,max sin α, so that past
-/// the stall the pressure force stands normal to the plate (Viterna & Corrigan 1982; Hoerner
-/// 1965, *Fluid-Dynamic Drag*, §3).
+/// Lift and drag coefficients (C_L, C_D) with stall, one blend weight for both: the lift of
+/// [`lift_coefficient`], and the drag blended as the lift is: attached, the parasitic drag and
+/// the induced drag of the linear lift, C_D0 + (C_Lα α)²/(π e AR); stalled, the parasitic drag
+/// and the drag part C_D,max sin²α of the plate's normal force C_D,max sin α, so that past the
+/// stall the pressure force stands normal to the plate (Viterna & Corrigan 1982; Hoerner 1965,
+/// *Fluid-Dynamic Drag*, §3).
 #[inline]
 #[must_use]
 #[allow(clippy::too_many_arguments)]
-pub fn drag_coefficient(
+pub fn lift_and_drag_coefficients(
     alpha_rad: f64,
     lift_slope_per_rad: f64,
     stall_rad: f64,
@@ -180,13 +187,15 @@ pub fn drag_coefficient(
     zero_lift_drag: f64,
     oswald: f64,
     aspect_ratio: f64,
-) -> f64 {
+) -> (f64, f64) {
     let sigma = stall_blend(alpha_rad, stall_rad);
+    let (s, c) = alpha_rad.sin_cos();
     let linear = lift_slope_per_rad * alpha_rad;
-    let s = alpha_rad.sin();
-    zero_lift_drag
+    let lift = (1.0 - sigma) * linear + sigma * stalled_normal_force * s * c;
+    let drag = zero_lift_drag
         + (1.0 - sigma) * linear * linear / (std::f64::consts::PI * oswald * aspect_ratio)
-        + sigma * stalled_normal_force * s * s
+        + sigma * stalled_normal_force * s * s;
+    (lift, drag)
 }
 
 /// Fixed cruciform stabiliser fins at the stern of the propeller vehicle: a vertical pair
@@ -197,7 +206,7 @@ pub fn drag_coefficient(
 /// 0.1 m radius and a 70° drift angle under 20° rudder), yet the Seed reports a 1.33 m turn.
 /// Nor, with the pitch Munk moment and a CG only centimetres below the CB, is it stable in
 /// pitch. Fixed cruciform fins are the usual answer on small AUVs; their size is an estimate
-/// \[E\] (README, model limitations). Same lift model as the rudder, in the free stream.
+/// \[E\] (docs/limitations.md). Same lift model as the rudder, in the free stream.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StabiliserParams {
@@ -228,8 +237,8 @@ impl StabiliserParams {
 
 /// Force (X, Y, N) in body axes of a lifting surface of area A, aspect ratio AR at body x,
 /// set at `deflection_rad` in a stream of axial speed `inflow_m_s` and lateral speed
-/// `lateral_m_s` (= v + x r), stalling at `stall_rad`: the lift ([`lift_coefficient`]) and the
-/// drag ([`drag_coefficient`]) at the angle of attack α = δ + α_f, turned from the flow at
+/// `lateral_m_s` (= v + x r), stalling at `stall_rad`: the lift and the drag
+/// ([`lift_and_drag_coefficients`]) at the angle of attack α = δ + α_f, turned from the flow at
 /// α_f = atan2(lateral, inflow) into body axes ([`crate::model::lift_drag::flow_to_body_n`]).
 #[inline]
 #[must_use]
@@ -252,8 +261,7 @@ pub fn lifting_surface_force(
         lift_slope_per_rad(aspect_ratio),
         stalled_normal_force_coefficient(aspect_ratio),
     );
-    let cl = lift_coefficient(alpha, slope, stall_rad, plate);
-    let cd = drag_coefficient(
+    let (cl, cd) = lift_and_drag_coefficients(
         alpha,
         slope,
         stall_rad,
