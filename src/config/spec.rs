@@ -228,30 +228,10 @@ impl VehicleSpec {
         let hull = include_hull(&mut table, path, &mut annotations)?;
         let sources = Sources { vehicle, hull };
         check_finite(&table).map_err(|e| sources.invalid(&[], e))?;
-        refuse_derived(&table, &kind_text, &sources)?;
-        let reserialise = |tree: Result<toml::Table, toml::ser::Error>| {
-            tree.map_err(|e| LoadError::Syntax {
-                path: path.to_path_buf(),
-                line: 0,
-                message: e.to_string(),
-            })
-        };
-        let (kind, mut tree) = match kind_text.as_str() {
-            "tendon" => {
-                let f: TendonFile = table.try_into().map_err(|e| sources.serde_error(&e))?;
-                (VehicleKind::Tendon, reserialise(toml::Table::try_from(&f))?)
-            }
-            "propeller" => {
-                let f: PropellerFile = table.try_into().map_err(|e| sources.serde_error(&e))?;
-                (
-                    VehicleKind::Propeller,
-                    reserialise(toml::Table::try_from(&f))?,
-                )
-            }
-            "auv" => {
-                let f: AuvFile = table.try_into().map_err(|e| sources.serde_error(&e))?;
-                (VehicleKind::Auv, reserialise(toml::Table::try_from(&f))?)
-            }
+        let kind = match kind_text.as_str() {
+            "tendon" => VehicleKind::Tendon,
+            "propeller" => VehicleKind::Propeller,
+            "auv" => VehicleKind::Auv,
             other => {
                 return Err(LoadError::Syntax {
                     path: path.to_path_buf(),
@@ -260,6 +240,28 @@ impl VehicleSpec {
                         "unknown kind `{other}`: expected \"tendon\", \"propeller\" or \"auv\""
                     ),
                 })
+            }
+        };
+        refuse_derived(&table, kind, &sources)?;
+        let reserialise = |tree: Result<toml::Table, toml::ser::Error>| {
+            tree.map_err(|e| LoadError::Syntax {
+                path: path.to_path_buf(),
+                line: 0,
+                message: e.to_string(),
+            })
+        };
+        let mut tree = match kind {
+            VehicleKind::Tendon => {
+                let f: TendonFile = table.try_into().map_err(|e| sources.serde_error(&e))?;
+                reserialise(toml::Table::try_from(&f))?
+            }
+            VehicleKind::Propeller => {
+                let f: PropellerFile = table.try_into().map_err(|e| sources.serde_error(&e))?;
+                reserialise(toml::Table::try_from(&f))?
+            }
+            VehicleKind::Auv => {
+                let f: AuvFile = table.try_into().map_err(|e| sources.serde_error(&e))?;
+                reserialise(toml::Table::try_from(&f))?
             }
         };
         let table = match kind {
@@ -540,13 +542,11 @@ impl VehicleSpec {
 
 /// A value the model derives, written in the file where no measurement may replace it: a
 /// one-line error at its line naming what it is derived from.
-fn refuse_derived(table: &toml::Table, kind: &str, sources: &Sources) -> Result<(), LoadError> {
-    let kind = match kind {
-        "tendon" => VehicleKind::Tendon,
-        "propeller" => VehicleKind::Propeller,
-        "auv" => VehicleKind::Auv,
-        _ => return Ok(()),
-    };
+fn refuse_derived(
+    table: &toml::Table,
+    kind: VehicleKind,
+    sources: &Sources,
+) -> Result<(), LoadError> {
     match super::keys::DERIVED.iter().find(|d| {
         !d.measured && d.kinds.contains(&kind) && provenance::value_at(table, d.key).is_some()
     }) {
