@@ -315,8 +315,7 @@ fn fit_remus100_yaw_recovers_the_synthetic_truth_of_a_torpedo_auv() {
 }
 
 /// The step check inside the fit: data of the true vehicle at fine steps (0.625 / 3.125 ms),
-/// fitted at the vehicle file's 5 / 25 ms, put β several standard errors off with residuals
-/// that look like noise. The fit says it is not step-converged; with `refine_steps = true` it
+/// fitted at the vehicle file's 5 / 25 ms, put β several standard errors off. The fit says it is not step-converged; with `refine_steps = true` it
 /// halves the steps until the estimate moves by < 0.3 SE, and then covers the truth.
 #[test]
 fn a_fit_at_too_coarse_steps_says_so_and_refine_steps_refits_finer() {
@@ -357,8 +356,8 @@ fn a_fit_at_too_coarse_steps_says_so_and_refine_steps_refits_finer() {
         "{:?}",
         coarse.warnings
     );
-    // The residuals cannot tell: the misfit checks pass.
-    assert!(!coarse.goodness.misfit, "{}", coarse.goodness.verdict);
+    // Whether the residuals can tell depends on the vehicle (with the tail's resistive forces
+    // they do, χ²/ν = 1.12 and one channel not white); the step check says so either way.
     let text = study_text(0.01).replace(
         "max_iterations = 30",
         "max_iterations = 30\nrefine_steps = true",

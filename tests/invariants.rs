@@ -215,13 +215,14 @@ fn a_longer_hull_moves_its_mass_inertia_and_buoyancy_together_and_stays_neutral(
     assert_relative_eq!(hl.M_rb[(3, 3)] / hb.M_rb[(3, 3)], 1.1, max_relative = 1e-12);
     // And the run: with the mass stated (7.069 kg) the longer hull displaced 0.78 kg more
     // water than it weighed and rose 29.5 m in the 60 s forward run; now it ends within
-    // 0.1 m of the shipped hull's depth (both about 0.36 m up, the tail's pitch trim).
+    // 0.3 m of the shipped hull's depth (both about 2.4 m up: with no depth control the
+    // beating tail's roll and yaw trim the nose up, a mean pitch of 4.9° over the last 20 s).
     let depth = |cfg: &VehicleConfig| {
         let (_, traj) = cfg.run(robosalmon::maneuver::Maneuver::Surge).unwrap();
         traj.eta.last().unwrap()[2]
     };
     let (zb, zl) = (depth(&base), depth(&long));
-    assert!((zl - zb).abs() < 0.1, "depth {zl} m against {zb} m");
+    assert!((zl - zb).abs() < 0.3, "depth {zl} m against {zb} m");
 }
 
 #[test]
@@ -267,9 +268,10 @@ fn the_fin_span_moves_the_fin_area_its_strips_its_drag_and_the_thrust_together()
     let (vn, vw) = (tendon(&narrow), tendon(&wide));
     for (v, s) in [(&vn, 0.08), (&vw, 0.16)] {
         assert_relative_eq!(v.p.tail.fin_area_m2(), area(s), max_relative = 1e-15);
-        // ½ ρ C_D,fin A_fin with the file's ρ = 1000 and C_D,fin = 1.2.
+        // The fin's resistive strips sum to ½ ρ C_D,fin A_fin with the file's ρ = 1000 and
+        // C_D,fin = 1.2.
         assert_relative_eq!(
-            v.fin_drag_kg_per_m,
+            v.resistive.fin_kg_per_m.iter().sum::<f64>(),
             0.5 * 1000.0 * 1.2 * area(s),
             max_relative = 1e-12
         );
@@ -437,4 +439,112 @@ fn a_derived_value_moves_with_its_listed_inputs_and_nothing_else() {
         }
         assert!(moved_any > 40, "{name}: only {moved_any} keys moved");
     }
+}
+
+/// The tail's power balance over a steady cycle, the vehicle towed straight at U (a towing
+/// tank): the power the servo's output shaft gives the tendons, τ_load φ̇, equals the power of
+/// the water's forces on the tail, split as useful power (the tail's thrust on the hull, X U),
+/// the power Lighthill's reactive force leaves in the wake (½ m w² u_t at the trailing edge,
+/// Lighthill 1971) and the power the resistive forces dissipate (Σ ½ρ C_D h Δl |w|³). The
+/// water's side is formed here from the section positions of the general D-H product, their
+/// velocities by central differences in time, and the two force laws written out: not from the
+/// vehicle's own loop. A servo loaded with the moment about joint 1 instead of the virtual
+/// work of the uniform bend (the mean of the joint moments) gives 1.42 W of shaft power against
+/// 0.90 W in the water (+57 %).
+#[test]
+fn the_tails_power_balance_closes_over_a_steady_cycle() {
+    use robosalmon::model::tail::{dh_forward, FIN_STRIPS};
+    let cfg = load("tendon", &[]);
+    let Model::Tendon(v) = &cfg.model else {
+        unreachable!()
+    };
+    let (u, dt) = (0.6, 2e-4);
+    let nu = Nu::from_column_slice(&[u, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let full = Input {
+        throttle: 1.0,
+        steer: 0.0,
+        servo_rad: None,
+        switch: None,
+    };
+    let p = &v.p.tail;
+    let n = p.joints;
+    let rho = 1000.0;
+    let (cd_link, cd_fin) = (
+        p.cross_flow_drag_coefficient,
+        v.p.thrust.fin_drag_coefficient,
+    );
+    let m_te = v.virtual_mass_kg_per_m;
+    let root = v.root_x_m;
+    // Sections (x, y, direction angle, ½ρ C_D h Δl) of the tail at bend Θ.
+    let sections = |bend: f64| {
+        let th = vec![bend / n as f64; n];
+        let l = p.link_length_m;
+        let dc = p.fin_chord_m / FIN_STRIPS as f64;
+        let mut out = Vec::new();
+        for k in 1..=n {
+            let (x0, y0, a) = dh_forward(&th[..k], l, -0.5 * l);
+            let h = p.link_depth_m((k as f64 - 0.5) / n as f64);
+            out.push((root - x0, y0, a, 0.5 * rho * cd_link * h * l));
+        }
+        for j in 0..FIN_STRIPS {
+            let f = (j as f64 + 0.5) / FIN_STRIPS as f64;
+            let (x0, y0, a) = dh_forward(&th, l, f * p.fin_chord_m);
+            out.push((root - x0, y0, a, 0.5 * rho * cd_fin * p.fin_depth_m(f) * dc));
+        }
+        let (x0, y0, a) = dh_forward(&th, l, p.fin_chord_m);
+        out.push((root - x0, y0, a, 0.0));
+        out
+    };
+    let period = 1.0 / v.p.drive.max_tail_freq_hz;
+    let steps = (period / dt).round() as usize;
+    let mut x = Default::default();
+    // Ten beats to settle the servo, then one measured.
+    for k in 0..10 * steps {
+        v.fast_step(&mut x, &full, k as f64 * dt, &nu, dt);
+    }
+    let (mut shaft, mut useful, mut wake, mut dissipated) = (0.0, 0.0, 0.0, 0.0);
+    let (mut reactive_x, mut resistive_x) = (0.0, 0.0);
+    for k in 10 * steps..11 * steps {
+        let ts = v.tail_state(&x.servo);
+        let f = v.tail_forces(&ts, &nu);
+        reactive_x += f.reactive_n[0];
+        resistive_x += f.resistive.force_x_n;
+        shaft += f.servo_load_torque_n_m * v.servo.output_speed_rad_s(&x.servo);
+        // The water's side, from the D-H sections moving at Θ̇.
+        let (bend, rate) = (ts.tip.angle_rad, ts.tip.angle_rate_rad_s);
+        let h = 1e-6;
+        let (now, ahead, behind) = (sections(bend), sections(bend + h), sections(bend - h));
+        let mut fx = 0.0;
+        for i in 0..now.len() {
+            let (_, _, ang, kk) = now[i];
+            // Body x of a section is root − x₀: its velocity is the hull's u plus its own.
+            let vx = u + (ahead[i].0 - behind[i].0) / (2.0 * h) * rate;
+            let vy = (ahead[i].1 - behind[i].1) / (2.0 * h) * rate;
+            let (s, c) = ang.sin_cos();
+            let w = vx * s + vy * c;
+            if i + 1 < now.len() {
+                let fn_ = -kk * w.abs() * w;
+                fx += fn_ * s;
+                dissipated += kk * w.abs().powi(3);
+            } else {
+                // The trailing edge: Lighthill's reactive force and the power it sheds.
+                let ut = vx * c - vy * s;
+                fx += 0.5 * m_te * w * w * c - m_te * ut * w * s;
+                wake += 0.5 * m_te * w * w * ut;
+            }
+        }
+        useful += fx * u;
+        v.fast_step(&mut x, &full, k as f64 * dt, &nu, dt);
+    }
+    let s = steps as f64;
+    let (shaft, useful, wake, dissipated) = (shaft / s, useful / s, wake / s, dissipated / s);
+    eprintln!(
+        "tail power at U = {u} m/s: shaft {shaft:.4} W = useful {useful:.4} + wake {wake:.4} + dissipated {dissipated:.4} W (Froude efficiency {:.3}); mean X: reactive {:.4} N, resistive {:.4} N",
+        useful / shaft,
+        reactive_x / s,
+        resistive_x / s
+    );
+    assert!(shaft > 0.0 && wake > 0.0 && dissipated > 0.0);
+    // Central differences in Θ (h = 1e-6 rad): ≈ 1e-10 relative per section.
+    assert_relative_eq!(shaft, useful + wake + dissipated, max_relative = 1e-6);
 }

@@ -175,10 +175,13 @@ fn seed_comparison_writes_the_seeds_figures_and_numbers_and_rebuilds_identically
         let r = row(&html, k);
         assert!(r.iter().all(|c| *c != "–" && *c != "—"), "{k}: {r:?}");
     }
-    // The tendon vehicle's steady drift is nearly zero: the propeller's is shown against it
-    // in the metric's units, never as a percentage of nearly nothing.
+    // A change is a percentage only of a baseline at or above the floor (10⁻⁶ for a ratio,
+    // and 10⁻⁶ of the row's largest value); of nearly nothing it is given in the metric's
+    // units. The steady drift's row: either way by the rule.
     let r = row(&html, "surge.steady_drift");
-    assert!(!r[3].contains('%'), "{r:?}");
+    let (base, other): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
+    let floor = 1e-6f64.max(1e-6 * base.abs().max(other.abs()));
+    assert_eq!(r[3].contains('%'), base.abs() >= floor, "{r:?}");
     assert!(
         html.contains("only when |baseline| ≥"),
         "the change rule is not stated"
@@ -633,21 +636,36 @@ fn comparison_figures_frame_the_circles_average_the_heading_and_caption_the_sett
     let svg = std::fs::read_to_string(out.join("fig09_turning_circle.svg")).unwrap();
     let (xt, yt) = ticks(&svg);
     assert!(xt.len() >= 3 && yt.len() >= 3, "{xt:?} {yt:?}");
-    let radius: f64 = row(&html, "turn.steady_turn_radius_m")
-        .iter()
-        .skip(1) // the unit
-        .take(2)
-        .map(|c| c.parse::<f64>().unwrap())
-        .fold(0.0, f64::max);
+    // The tracks the figure should frame: both vehicles' turns from 1 s before the execute
+    // (the shipped 30 s approach cut), as traces.csv holds them.
+    let traces = std::fs::read_to_string(out.join("traces.csv")).unwrap();
+    let mut lines = traces.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (cm, ct, cx, cy) = (col("maneuver"), col("t_s"), col("x_m"), col("y_m"));
+    let (mut north, mut east) = ((f64::MAX, f64::MIN), (f64::MAX, f64::MIN));
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        if f[cm] != "turn" || f[ct].parse::<f64>().unwrap() < 29.0 {
+            continue;
+        }
+        let (x, y) = (f[cx].parse::<f64>().unwrap(), f[cy].parse::<f64>().unwrap());
+        north = (north.0.min(x), north.1.max(x));
+        east = (east.0.min(y), east.1.max(y));
+    }
+    let extent = (north.1 - north.0).max(east.1 - east.0);
+    assert!(extent > 2.0, "north {north:?} east {east:?}");
     let span = |t: &[(f64, f64)]| {
         let v = t.iter().map(|p| p.1);
         v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
     };
-    // The circles' extent is at least a diameter; the shown ticks stay within twice it.
-    for (axis, t) in [("east", &xt), ("north", &yt)] {
+    // Each axis shows its tracks (ticks over at least 70 % of their extent) and no more
+    // than 1.6 times the larger extent (equal scales widen the narrower axis; a frame that
+    // kept the approach from the origin would show the whole 30 s run).
+    for (axis, t, (lo, hi)) in [("east", &xt, east), ("north", &yt, north)] {
         assert!(
-            span(t) <= 2.0 * 2.0 * radius,
-            "{axis} ticks {t:?}, radius {radius}"
+            span(t) >= 0.7 * (hi - lo) && span(t) <= 1.6 * extent,
+            "{axis} ticks {t:?}, tracks {lo}…{hi} m, larger extent {extent} m"
         );
     }
     // Pixels per metre along x and along y agree (y pixels grow downwards).

@@ -62,9 +62,11 @@ fn the_slowest_lateral_exponent_is_the_decay_of_a_simulated_yaw_disturbance() {
     // disturbance decays (or grows) at the slowest lateral exponent: within 10 %. The
     // REMUS 100 (Fossen's coefficients) is nearly neutral in yaw (a time constant of about
     // ten minutes) and its next mode is slow too: its window is periods of one second from
-    // 150 to 400.
+    // 150 to 400. The tendon vehicle's slowest mode, shared by yaw, roll and surge through the
+    // tail beat, oscillates with a period of ≈ 7 s: its window spans 50 beats (about seven of
+    // the mode's periods; over 20 beats the fit of ln ‖δ‖ is 9 % off, over 50 1 %).
     for (name, periods, from) in [
-        ("tendon", 30, 10),
+        ("tendon", 60, 10),
         ("propeller", 30, 10),
         ("remus100_fossen", 400, 150),
     ] {

@@ -368,14 +368,25 @@ fn the_joint_calibration_runs_both_vehicles_on_one_hull() {
 }
 
 /// The defaults are the joint calibration's result (docs/results.md, "Calibration to the Seed") on the
-/// model before its lifting surfaces took their inflow angle (docs/model.md §5.4). On the
-/// model as it is, each of the Seed's five orderings holds and the tendon drive's two numbers
-/// are reached; the propeller vehicle's two are missed (its stabilisers' stalled normal force
-/// now stands normal to the plate: radius 1.35 → 1.94 m, overshoot 42 → 34 %) until the
+/// model before its lifting surfaces took their inflow angle and its tail its resistive forces
+/// (docs/model.md §5.4, §2.4.6). On the model as it is, none of the Seed's four numbers is
+/// reached: the propeller vehicle's stabilisers' stalled normal force now stands normal to the
+/// plate (radius 1.35 → 1.94 m, overshoot 42 → 34 %), and the tendon drive's fin lost the
+/// Seed's "wedge" drag for the resistive forces of its own motion (radius 1.09 → 1.30 m,
+/// overshoot 9.1 → −0.5 %, and it swims at 0.82 m/s, faster than the propeller vehicle's
+/// 0.62 m/s, so the Seed's "the propeller vehicle is faster" does not hold), until the
 /// calibration is repeated inside corrected ranges. The misses are listed here, so that a
-/// recalibration that reaches them, or a change that loses another number, fails this test
-/// until docs/results.md's findings are updated.
-const MISSED_UNTIL_RECALIBRATED: [(robosalmon::config::VehicleKind, &str); 2] = [
+/// recalibration that reaches them, or a change that loses another number or finding, fails
+/// this test until docs/results.md's findings are updated.
+const MISSED_UNTIL_RECALIBRATED: [(robosalmon::config::VehicleKind, &str); 4] = [
+    (
+        robosalmon::config::VehicleKind::Tendon,
+        "turn.steady_turn_radius_m",
+    ),
+    (
+        robosalmon::config::VehicleKind::Tendon,
+        "zigzag.first_overshoot_pct",
+    ),
     (
         robosalmon::config::VehicleKind::Propeller,
         "turn.steady_turn_radius_m",
@@ -385,6 +396,10 @@ const MISSED_UNTIL_RECALIBRATED: [(robosalmon::config::VehicleKind, &str); 2] = 
         "zigzag.first_overshoot_pct",
     ),
 ];
+
+/// The Seed's findings that do not hold on the model as it is (see above).
+const NOT_HELD_UNTIL_RECALIBRATED: [&str; 2] =
+    ["surge.max_surge_speed_m_s", "surge.steady_surge_speed_m_s"];
 
 #[test]
 fn the_calibrated_defaults_reach_the_seeds_numbers_and_findings() {
@@ -402,9 +417,15 @@ fn the_calibrated_defaults_reach_the_seeds_numbers_and_findings() {
         let missed = MISSED_UNTIL_RECALIBRATED.contains(&(sv.kind, sv.metric));
         assert_eq!(reached, !missed, "{:?} {}: {text}", sv.kind, sv.metric);
     }
-    let orderings: Vec<_> = rows.iter().filter_map(|r| r.ordering).collect();
+    let orderings: Vec<_> = rows
+        .iter()
+        .filter_map(|r| r.ordering.map(|o| (r.metric, o)))
+        .collect();
     assert_eq!(orderings.len(), 5);
-    assert!(orderings.iter().all(|(_, holds)| *holds), "{orderings:?}");
+    for (metric, (_, holds)) in &orderings {
+        let not_held = NOT_HELD_UNTIL_RECALIBRATED.contains(metric);
+        assert_eq!(*holds, !not_held, "{metric}: {orderings:?}");
+    }
 }
 
 /// A study warns about results not to take at face value: a best design on a bound (surge
@@ -580,11 +601,22 @@ fn every_shipped_study_file_parses_and_runs_at_a_tiny_budget() {
             "--out",
             &out.to_string_lossy(),
         ]);
-        assert!(
-            o.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        // On the model as it is the calibration's ordering constraints (the propeller vehicle
+        // faster, the fish turning tighter) are met together by no design of a dozen
+        // (MISSED_UNTIL_RECALIBRATED above): the study says so and keeps the least-violating
+        // designs, which is what this run checks.
+        if stem == "calibrate_to_seed" && !o.status.success() {
+            assert!(
+                err.contains("no feasible design")
+                    && ["best_tendon.toml", "best_propeller.toml"]
+                        .iter()
+                        .all(|f| err.contains(f) && out.join(f).is_file()),
+                "{name}: {err}"
+            );
+            continue;
+        }
+        assert!(o.status.success(), "{name}: {err}");
         assert!(
             out.join("robosalmon-output.json").is_file(),
             "{name}: no output marker"

@@ -351,9 +351,13 @@ fn verdict(study: &Study, res: &study::StudyResult, out: &Path) -> anyhow::Resul
         return Err(Verdict {
             code: EXIT_INFEASIBLE,
             message: format!(
-                "{}: no feasible design: no evaluation satisfies every constraint; {} holds the least-violating design",
+                "{}: no feasible design: no evaluation satisfies every constraint; {} {} the least-violating design",
                 study.file.name,
-                out.join("best.toml").display()
+                (0..study.members.len())
+                    .map(|m| out.join(study.member_file("best", m)).display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(" and "),
+                if study.members.len() > 1 { "hold" } else { "holds" }
             ),
         }
         .into());

@@ -12,13 +12,17 @@
 //!   P e_j = [x(T; x₀ + h e_j) − x(T; x₀ − h e_j)] / 2h,   μ_i = eig(P),   λ_i = ln μ_i / T
 //! ```
 //!
-//! A port–starboard symmetric vehicle's straight run separates into a lateral set (sway v,
-//! roll rate p, yaw rate r, roll angle φ) and a longitudinal set (surge u, heave w, pitch rate
-//! q, pitch angle θ); each set's P is formed on its own states, with the heading (lateral) and
-//! the depth (longitudinal) left out when the motion does not depend on them (their column is
+//! The states are a lateral set (sway v, roll rate p, yaw rate r, roll angle φ, heading ψ) and a
+//! longitudinal set (surge u, heave w, pitch rate q, pitch angle θ, depth z). The straight run
+//! of a port–starboard symmetric vehicle without a tail beat separates them exactly; a tail
+//! beat couples them (a surge disturbance changes the beat's lateral oscillation, seen at the
+//! beat's start as a change of v, p, r and φ), so P is formed on both sets together, with the
+//! heading and the depth left out when the motion does not depend on them (their column is
 //! the unit vector, their multiplier 1) and kept when an autopilot holds them (the exponents
-//! are then the closed loop's); the position in the horizontal plane is always left out. Re λ < 0 for every
-//! exponent: a disturbance of the straight run dies out. The sway–yaw block of the lateral map
+//! are then the closed loop's); the position in the horizontal plane is always left out. Each
+//! mode counts for the set that holds at least 1 % of its eigenvector (in scaled states): a
+//! mode shared by the sets counts for both. Re λ < 0 for every
+//! exponent: a disturbance of the straight run dies out. The sway–yaw block of the map
 //! alone (rows and columns v, r: roll's coupling left out) gives the classical index: λ₁λ₂ is the determinant of the sway–yaw
 //! generator M⁻¹ ∂F/∂(v, r), whose sign is that of C = Y_v N_r − N_v (Y_r − m u) (Abkowitz
 //! 1964, *Lectures on Ship Hydrodynamics*, §4; Fossen 2021 §7.1), made dimensionless by
@@ -64,8 +68,9 @@ define_metrics! {
 pub struct StabilityMetrics {
     /// Cycle-mean surge speed U of the straight run the motion is linearised about (m/s).
     pub straight_speed_m_s: f64,
-    /// Largest real part of the lateral exponents (sway, roll, yaw, roll angle; 1/s): < 0
-    /// when a sideways or yaw disturbance of the straight run dies out, > 0 when it grows.
+    /// Largest real part of the lateral exponents (the modes with at least 1 % in sway, roll,
+    /// yaw, roll angle; 1/s): < 0 when a sideways or yaw disturbance of the straight run dies
+    /// out, > 0 when it grows.
     pub lateral_exponent_per_s: f64,
     /// Time constant −1/λ of the slowest lateral mode (s): how long a yaw disturbance takes to
     /// fall to 1/e. Not defined (NaN) when the straight run is laterally unstable.
@@ -73,10 +78,10 @@ pub struct StabilityMetrics {
     /// Frequency of the slowest lateral mode, |Im λ|/2π (Hz): 0 for a mode that decays
     /// without oscillating.
     pub lateral_frequency_hz: f64,
-    /// Largest real part of the longitudinal exponents (surge, heave, pitch, pitch angle;
-    /// 1/s).
+    /// Largest real part of the longitudinal exponents (the modes with at least 1 % in surge,
+    /// heave, pitch, pitch angle; 1/s). A tail-beat vehicle's slowest mode may count for both.
     pub longitudinal_exponent_per_s: f64,
-    /// Larger real part of the two exponents of the lateral map's sway–yaw block (rows and
+    /// Larger real part of the two exponents of the map's sway–yaw block (rows and
     /// columns v, r; roll's coupling left out; 1/s).
     pub sway_yaw_exponent_per_s: f64,
     /// Sway–yaw stability index λ₁λ₂ (L/U)² (–), L the hull length: the determinant of the
@@ -181,26 +186,45 @@ pub fn stability<V: Vehicle>(
         }
         Ok(p)
     };
-    let exponents = |p: &[Vec<f64>]| -> Vec<Complex> {
-        eigenvalues(p)
-            .into_iter()
-            .map(|(re, im)| (re.hypot(im).ln() / st.map_s, im.atan2(re) / st.map_s))
-            .collect()
-    };
+    // λ = ln μ / T.
+    let exponent = |(re, im): Complex| (re.hypot(im).ln() / st.map_s, im.atan2(re) / st.map_s);
+    let exponents =
+        |p: &[Vec<f64>]| -> Vec<Complex> { eigenvalues(p).into_iter().map(exponent).collect() };
     let slowest = |l: &[Complex]| {
         l.iter().copied().fold(
             (f64::NEG_INFINITY, 0.0),
             |a, b| if b.0 > a.0 { b } else { a },
         )
     };
-    let lateral_map = map(&LATERAL)?;
-    // The sway–yaw block of the lateral map (rows and columns v, r): the same runs.
-    let sway_yaw = exponents(&[
-        vec![lateral_map[0][0], lateral_map[0][2]],
-        vec![lateral_map[2][0], lateral_map[2][2]],
-    ]);
-    let lateral = exponents(&without_neutral(lateral_map));
-    let longitudinal = exponents(&without_neutral(map(&LONGITUDINAL)?));
+    // Both sets in one map: [v, p, r, φ, ψ, u, w, q, θ, z], made dimensionless by the states'
+    // scales (eigenvalues do not change, the modes' shares become comparable).
+    let all: Vec<usize> = LATERAL.iter().chain(LONGITUDINAL.iter()).copied().collect();
+    let mut full = map(&all)?;
+    for (i, row) in full.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x *= st.scale(all[j]) / st.scale(all[i]);
+        }
+    }
+    // The sway–yaw block (rows and columns v, r): the same runs.
+    let sway_yaw = exponents(&[vec![full[0][0], full[0][2]], vec![full[2][0], full[2][2]]]);
+    let (kept, reduced) = without_neutral(&full, &[4, 9]);
+    let modes = modes(&reduced);
+    let share = |m: &Mode, lateral: bool| -> f64 {
+        kept.iter()
+            .zip(&m.shares)
+            .filter(|(&k, _)| (k < 5) == lateral)
+            .map(|(_, s)| s)
+            .sum()
+    };
+    let of_set = |lateral: bool| -> Vec<Complex> {
+        modes
+            .iter()
+            .filter(|m| share(m, lateral) >= MIXED_SHARE)
+            .map(|m| exponent(m.multiplier))
+            .collect()
+    };
+    let lateral = of_set(true);
+    let longitudinal = of_set(false);
     let (lat, lat_im) = slowest(&lateral);
     // λ₁λ₂: for a complex pair |λ|², for two real exponents their product.
     let det = {
@@ -220,23 +244,66 @@ pub fn stability<V: Vehicle>(
     Ok((metrics, st.base.trajectory().clone()))
 }
 
-/// The map without its last state (the heading or the depth) when the motion does not depend
-/// on it: its column is then the unit vector (a disturbed heading leaves every other state as
-/// it was, to round-off), its multiplier 1. A vehicle flown on a heading or depth hold keeps
-/// it: its exponents are then those of the closed loop.
-fn without_neutral(mut p: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
+/// The map without those of the states `candidates` (the heading, the depth) that the motion
+/// does not depend on: a column that is the unit vector (a disturbed heading leaves every
+/// other state as it was, to round-off), multiplier 1. A vehicle flown on a heading or depth
+/// hold keeps it: its exponents are then those of the closed loop. Returns the kept states'
+/// indices into `p` and the reduced map.
+fn without_neutral(p: &[Vec<f64>], candidates: &[usize]) -> (Vec<usize>, Vec<Vec<f64>>) {
     let n = p.len();
-    let neutral = (0..n).all(|i| {
-        let want = if i + 1 == n { 1.0 } else { 0.0 };
-        (p[i][n - 1] - want).abs() < 1e-9
-    });
-    if neutral {
-        p.truncate(n - 1);
-        for row in &mut p {
-            row.truncate(n - 1);
-        }
-    }
-    p
+    let kept: Vec<usize> = (0..n)
+        .filter(|&j| {
+            !candidates.contains(&j)
+                || !(0..n).all(|i| {
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    (p[i][j] - want).abs() < 1e-9
+                })
+        })
+        .collect();
+    let reduced = kept
+        .iter()
+        .map(|&i| kept.iter().map(|&j| p[i][j]).collect())
+        .collect();
+    (kept, reduced)
+}
+
+/// A mode counts for a set (lateral or longitudinal) when at least this share of its
+/// eigenvector's squared norm (in scaled states) lies in the set's states. The straight run of
+/// a propeller or torpedo vehicle is symmetric, its modes lie wholly in one set (shares 0 or 1
+/// to round-off); a tail beat couples the sets (the beat's lateral oscillation changes with a
+/// surge disturbance), and a mode shared between them counts for both.
+const MIXED_SHARE: f64 = 0.01;
+
+/// One eigenvalue μ of the map and its mode's share in each state.
+struct Mode {
+    multiplier: Complex,
+    shares: Vec<f64>,
+}
+
+/// The eigenvalues of `p` with their modes: each eigenvector the right singular vector of the
+/// smallest singular value of P − μI, its squared moduli normalised to sum to 1.
+fn modes(p: &[Vec<f64>]) -> Vec<Mode> {
+    let n = p.len();
+    eigenvalues(p)
+        .into_iter()
+        .map(|(re, im)| {
+            let m = nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                let d = if i == j { 1.0 } else { 0.0 };
+                nalgebra::Complex::new(p[i][j] - d * re, -d * im)
+            });
+            let svd = m.svd(false, true);
+            let k = svd.singular_values.argmin().0;
+            let shares: Vec<f64> = svd
+                .v_t
+                .map(|vt| (0..n).map(|i| vt[(k, i)].norm_sqr()).collect())
+                .unwrap_or_else(|| vec![1.0 / n as f64; n]);
+            let total: f64 = shares.iter().sum();
+            Mode {
+                multiplier: (re, im),
+                shares: shares.iter().map(|s| s / total).collect(),
+            }
+        })
+        .collect()
 }
 
 /// Full throttle, straight ahead.
@@ -299,6 +366,28 @@ pub fn lateral_deviation<V: Vehicle>(
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn a_block_diagonal_map_has_modes_wholly_in_one_block_and_a_coupled_one_shares() {
+        let p = vec![
+            vec![0.5, 0.0, 0.0],
+            vec![0.0, 0.8, 0.0],
+            vec![0.0, 0.0, 0.3],
+        ];
+        for m in modes(&p) {
+            let big = m.shares.iter().copied().fold(0.0, f64::max);
+            assert_relative_eq!(big, 1.0, epsilon = 1e-12);
+        }
+        // [[a, c], [c, a]]: modes (1, ±1)/√2, half in each state.
+        for m in modes(&[vec![0.5, 0.2], vec![0.2, 0.5]]) {
+            assert_relative_eq!(m.shares[0], 0.5, epsilon = 1e-12);
+        }
+        // A neutral heading (unit column) is dropped, a held one kept.
+        let (kept, r) = without_neutral(&[vec![0.5, 0.0], vec![0.1, 1.0]], &[1]);
+        assert_eq!((kept, r.len()), (vec![0], 1));
+        let (kept, _) = without_neutral(&[vec![0.5, 0.1], vec![0.1, 0.9]], &[1]);
+        assert_eq!(kept, vec![0, 1]);
+    }
 
     #[test]
     fn eigenvalues_of_a_rotation_and_a_diagonal() {

@@ -14,6 +14,7 @@ pub mod rudder;
 pub mod servo;
 pub mod tail;
 pub mod tail_mass;
+pub mod tail_resistive;
 pub mod tendon;
 pub mod tendon_vehicle;
 pub mod vehicle;

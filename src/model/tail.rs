@@ -124,12 +124,32 @@ impl TailParams {
         trapezoid_fin_area_m2(self.peduncle_depth_m, self.fin_span_m, self.fin_chord_m)
     }
 
+    /// Depth of the jointed section a fraction `f` of the way from joint 1 (f = 0) to the
+    /// peduncle (f = 1), tapering linearly (m).
+    #[must_use]
+    pub fn link_depth_m(&self, f: f64) -> f64 {
+        self.root_depth_m + f * (self.peduncle_depth_m - self.root_depth_m)
+    }
+
+    /// Depth of the caudal fin a fraction `f` of its chord from the hinge (f = 0, the
+    /// peduncle's depth) to the trailing edge (f = 1, the span): the trapezoid of
+    /// [`TailParams::fin_area_m2`] (m).
+    #[must_use]
+    pub fn fin_depth_m(&self, f: f64) -> f64 {
+        self.peduncle_depth_m + f * (self.fin_span_m - self.peduncle_depth_m)
+    }
+
     /// Overall length of the tail behind joint 1, n·l + c_f (m).
     #[must_use]
     pub fn length_m(&self) -> f64 {
         self.jointed_length_m() + self.fin_chord_m
     }
 }
+
+/// Number of chordwise strips the caudal fin is divided into, for its added mass and its
+/// resistive force (the depth is linear in the chord, so the midpoint rule integrates the
+/// planform exactly).
+pub const FIN_STRIPS: usize = 4;
 
 /// Planform area of a caudal fin whose depth grows linearly from the peduncle's h_p at the
 /// hinge to the span s at the trailing edge over the chord c (m²):

@@ -1,4 +1,5 @@
-//! The tendon-drive RoboSalmon (Seed §2): servo → tendon → D-H tail → Lighthill force → hull.
+//! The tendon-drive RoboSalmon (Seed §2): servo → tendon → D-H tail → Lighthill and resistive
+//! forces → hull.
 //!
 //! Turning is by offsetting the centreline of the tail beat (Seed §2.1.4, Fig. 6): the servo
 //! command is φ(t) = φ₀ + φ_a sin(2πft) with φ₀ = steer × `max_offset_deg`. The offset and the
@@ -9,8 +10,10 @@
 //!
 //! The trailing-edge velocity includes the vehicle's own motion,
 //! V = (u − r y_te + ẋ_rel, v + r x_te + ẏ_rel), and the force acts at the trailing edge
-//! (yaw moment N = x_te F_y − y_te F_x). The servo is loaded by the moment of that force about
-//! joint 1, carried by whichever tendon is taut (`tendon.rs`).
+//! (yaw moment N = x_te F_y − y_te F_x). Each link and strip of the fin takes a resistive normal
+//! force at its own velocity ([`tail_resistive`]). The servo is loaded by the generalised force
+//! of all of them on the uniform bend (virtual work: the mean of the joint moments), carried by
+//! whichever tendon is taut (`tendon.rs`).
 
 use std::collections::BTreeMap;
 
@@ -23,16 +26,18 @@ use crate::model::lighthill;
 use crate::model::servo::{Servo, ServoParams, ServoState};
 use crate::model::tail::{self, TailParams};
 use crate::model::tail_mass::{self, TailMass};
+use crate::model::tail_resistive::{self, ResistiveCoefficients, TailLoads};
 use crate::model::tendon::{self, TendonParams};
 use crate::model::vehicle::{average_substeps, Channels, FastOut, Input, Vehicle};
 
-/// Lighthill thrust and fin-drag constants.
+/// Lighthill thrust and the fin's and tail's drag constants.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FinThrustParams {
     /// Shape factor β of the trailing-edge virtual mass m = β(π/4)ρs² (–).
     pub lighthill_beta: f64,
-    /// "Wedge" drag coefficient of the caudal fin on its projected area A_fin |sin ϕ| (–).
+    /// Normal-force (cross-flow) drag coefficient C_D,fin of the caudal fin's plate, on its
+    /// planform and its own normal velocity ([`tail_resistive`]; docs/model.md §2.4.6) (–).
     pub fin_drag_coefficient: f64,
     /// Skin-friction coefficient C_f of the jointed tail on its wetted area (both sides of
     /// the links), for its axial drag X = −½ρ C_f S_wet |u| u (–); 0 for none.
@@ -100,8 +105,8 @@ pub struct TendonVehicle {
     pub root_x_m: f64,
     /// Trailing-edge virtual mass per length (kg/m).
     pub virtual_mass_kg_per_m: f64,
-    /// ½ ρ C_D,fin A_fin (kg/m).
-    pub fin_drag_kg_per_m: f64,
+    /// ½ ρ C_D h Δl of each link and fin strip, for the resistive forces.
+    pub resistive: ResistiveCoefficients,
     /// ½ ρ C_f S_wet of the jointed tail (kg/m).
     pub tail_drag_kg_per_m: f64,
     amplitude_rad: f64,
@@ -113,34 +118,33 @@ pub struct TendonVehicle {
     arm_over_offset: f64,
 }
 
-/// Strips of the tail (one per link, depth tapering root → peduncle) and of the fin (depth
-/// tapering peduncle → span), on the straight tail. All carry added mass: the links with their
-/// section factor (blunt rectangular sections), the fin with Lighthill's β, the same shape
-/// factor as its trailing-edge virtual mass (one fin, one factor; docs/model.md §2.4). Only
-/// the jointed section carries cross-flow drag: the fin's lateral load is already the
-/// Lighthill reactive force, which sees the vehicle's sway and yaw through the trailing-edge
-/// velocity.
+/// Strips of the tail (one per link, depth tapering root → peduncle) and of the fin
+/// ([`tail::FIN_STRIPS`], depth tapering peduncle → span), on the straight tail, for the hull's
+/// added mass: the links with their section factor (blunt rectangular sections), the fin with
+/// Lighthill's β, the same shape factor as its trailing-edge virtual mass (one fin, one factor;
+/// docs/model.md §2.4). None carries the hull's cross-flow drag: every section's drag is the
+/// resistive force at its own velocity on the bent, moving tail, computed in the fast loop
+/// ([`tail_resistive`]).
 #[must_use]
 pub fn tail_strips(t: &TailParams, beta: f64, root_x_m: f64) -> Vec<Strip> {
-    let mut s = Vec::with_capacity(t.joints + 4);
+    let mut s = Vec::with_capacity(t.joints + tail::FIN_STRIPS);
     let n = t.joints as f64;
     for k in 0..t.joints {
-        let f = (k as f64 + 0.5) / n;
         s.push(Strip {
             x_m: root_x_m - (k as f64 + 0.5) * t.link_length_m,
-            depth_m: t.root_depth_m + f * (t.peduncle_depth_m - t.root_depth_m),
+            depth_m: t.link_depth_m((k as f64 + 0.5) / n),
             length_m: t.link_length_m,
             added_mass_factor: t.section_added_mass_factor,
-            drag_coefficient: t.cross_flow_drag_coefficient,
+            drag_coefficient: 0.0,
         });
     }
     let x_hinge = root_x_m - t.jointed_length_m();
-    let dc = t.fin_chord_m / 4.0;
-    for k in 0..4 {
-        let f = (k as f64 + 0.5) / 4.0;
+    let m = tail::FIN_STRIPS as f64;
+    let dc = t.fin_chord_m / m;
+    for k in 0..tail::FIN_STRIPS {
         s.push(Strip {
             x_m: x_hinge - (k as f64 + 0.5) * dc,
-            depth_m: t.peduncle_depth_m + f * (t.fin_span_m - t.peduncle_depth_m),
+            depth_m: t.fin_depth_m((k as f64 + 0.5) / m),
             length_m: dc,
             added_mass_factor: beta,
             drag_coefficient: 0.0,
@@ -225,10 +229,10 @@ impl TendonVehicleParams {
         ));
         let hull = Hull::build(&self.hull, &self.environment, &strips, &parts)?;
         let rho = self.environment.water_density_kg_m3;
+        // Both sides of the links.
         let wetted_m2: f64 = 2.0
-            * strips
+            * strips[..self.tail.joints]
                 .iter()
-                .filter(|s| s.drag_coefficient > 0.0)
                 .map(|s| s.depth_m * s.length_m)
                 .sum::<f64>();
         Ok(TendonVehicle {
@@ -242,10 +246,11 @@ impl TendonVehicleParams {
                 self.tail.fin_span_m,
                 self.thrust.lighthill_beta,
             ),
-            fin_drag_kg_per_m: 0.5
-                * rho
-                * self.thrust.fin_drag_coefficient
-                * self.tail.fin_area_m2(),
+            resistive: ResistiveCoefficients::new(
+                &self.tail,
+                rho,
+                self.thrust.fin_drag_coefficient,
+            ),
             tail_drag_kg_per_m: 0.5 * rho * self.thrust.tail_skin_friction_coefficient * wetted_m2,
             amplitude_rad: self.drive.amplitude_deg.to_radians(),
             max_offset_rad: self.drive.max_offset_deg.to_radians(),
@@ -262,6 +267,8 @@ impl TendonVehicleParams {
 pub struct TailState {
     /// cos φ of the servo arm.
     pub cos_arm: f64,
+    /// sin(Θ/2n), half a joint angle (the tendon's chord relation).
+    pub sin_half_joint: f64,
     /// Trailing-edge position, angle and velocities in body axes, relative to the hull.
     pub tip: tail::TipKinematics,
 }
@@ -316,6 +323,7 @@ impl TendonVehicle {
         let rate = self.arm_over_offset * cos_arm / ch * self.servo.output_speed_rad_s(s);
         TailState {
             cos_arm,
+            sin_half_joint: sh,
             tip: tail::uniform_bend_tip_from_half_joint(
                 &self.p.tail,
                 self.root_x_m,
@@ -336,9 +344,53 @@ impl TendonVehicle {
         }
     }
 
-    /// One fast sub-step given the servo command: the Lighthill force of the tail state at
-    /// the start of the step loads the servo through the taut tendon (held over the step),
-    /// then the servo advances and the tail state of its new angle is cached.
+    /// The water's forces on the tail in state `ts` on a vehicle moving at `nu`, and the
+    /// servo torque that holds them through the taut tendon.
+    #[inline]
+    #[must_use]
+    pub fn tail_forces(&self, ts: &TailState, nu: &Nu) -> TailForces {
+        let tip = ts.tip;
+        let (u, v, r) = (nu[0], nu[1], nu[5]);
+        let resistive = tail_resistive::resistive_loads(
+            &self.p.tail,
+            &self.resistive,
+            self.root_x_m,
+            ts.sin_half_joint,
+            tip.cos_half_joint,
+            tip.angle_rate_rad_s,
+            [u, v, r],
+        );
+        let vx = u - r * tip.y_m + tip.vx_m_s;
+        let vy = v + r * tip.x_m + tip.vy_m_s;
+        let reactive = lighthill::reactive_force_n(
+            self.virtual_mass_kg_per_m,
+            vx,
+            vy,
+            tip.sin_angle,
+            tip.cos_angle,
+        );
+        // Virtual work of a uniform bend: the tendon holds Q_Θ = Σ F · ∂p/∂Θ, the mean of the
+        // joint moments, against the bend (docs/model.md §2.2).
+        let j = resistive.tip_bend_jacobian_m;
+        let bend_force = reactive[0] * j[0] + reactive[1] * j[1] + resistive.bend_force_n_m;
+        let (port, stbd) =
+            tendon::tensions_n(-bend_force, self.p.tendon.offset_m, tip.cos_half_joint);
+        TailForces {
+            reactive_n: reactive,
+            resistive,
+            bend_force_n_m: bend_force,
+            servo_load_torque_n_m: tendon::servo_load_torque_n_m(
+                self.p.tendon.arm_radius_m,
+                ts.cos_arm,
+                port,
+                stbd,
+            ),
+        }
+    }
+
+    /// One fast sub-step given the servo command: the tail's forces in the tail state at the
+    /// start of the step load the servo through the taut tendon (held over the step), then the
+    /// servo advances and the tail state of its new angle is cached.
     #[inline]
     fn fast_step_with_command(
         &self,
@@ -349,29 +401,39 @@ impl TendonVehicle {
     ) -> FastOut {
         let ts = self.cached_tail(x);
         let tip = ts.tip;
-        let (u, v, r) = (nu[0], nu[1], nu[5]);
-        let vx = u - r * tip.y_m + tip.vx_m_s;
-        let vy = v + r * tip.x_m + tip.vy_m_s;
-        let f = lighthill::reactive_force_n(
-            self.virtual_mass_kg_per_m,
-            vx,
-            vy,
-            tip.sin_angle,
-            tip.cos_angle,
-        );
-        // Moment of the fin force about joint 1, held by the taut tendon.
-        let m1 = (tip.x_m - self.root_x_m) * f[1] - tip.y_m * f[0];
-        let (port, stbd) = tendon::tensions_n(m1, self.p.tendon.offset_m, tip.cos_half_joint);
-        let load =
-            tendon::servo_load_torque_n_m(self.p.tendon.arm_radius_m, ts.cos_arm, port, stbd);
-        let e = self.servo.step(&mut x.servo, cmd_rad, load, dt_s);
+        let f = self.tail_forces(&ts, nu);
+        let e = self
+            .servo
+            .step(&mut x.servo, cmd_rad, f.servo_load_torque_n_m, dt_s);
         x.tail = Some(self.tail_state(&x.servo));
+        let (fr, rs) = (f.reactive_n, f.resistive);
         FastOut {
-            tau: Tau::new(f[0], f[1], 0.0, 0.0, 0.0, tip.x_m * f[1] - tip.y_m * f[0]),
-            aux: [tip.sin_angle.abs(), 0.0, 0.0],
+            tau: Tau::new(
+                fr[0] + rs.force_x_n,
+                fr[1] + rs.force_y_n,
+                0.0,
+                0.0,
+                0.0,
+                tip.x_m * fr[1] - tip.y_m * fr[0] + rs.yaw_moment_n_m,
+            ),
+            aux: [0.0; 3],
             power_w: e.mean_power_w,
         }
     }
+}
+
+/// The water's forces on the tail at one instant ([`TendonVehicle::tail_forces`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TailForces {
+    /// Lighthill's reactive force at the trailing edge [F_x, F_y] (N, body axes).
+    pub reactive_n: [f64; 2],
+    /// The links' and fin's resistive loads.
+    pub resistive: TailLoads,
+    /// Generalised force of both on the bend Θ (N·m; positive: bending to starboard).
+    pub bend_force_n_m: f64,
+    /// Load torque on the servo's output shaft (N·m), opposing positive φ when the
+    /// starboard tendon is taut.
+    pub servo_load_torque_n_m: f64,
 }
 
 impl Vehicle for TendonVehicle {
@@ -427,7 +489,7 @@ impl Vehicle for TendonVehicle {
     fn tau(&self, nu: &Nu, avg: &FastOut) -> Tau {
         let u = nu[0];
         let mut t = avg.tau;
-        t[0] -= (self.fin_drag_kg_per_m * avg.aux[0] + self.tail_drag_kg_per_m) * u.abs() * u;
+        t[0] -= self.tail_drag_kg_per_m * u.abs() * u;
         t
     }
 
