@@ -145,12 +145,24 @@ fn fit_surge_writes_every_output_and_recovers_the_synthetic_truth() {
         assert_eq!(p["headline"], "linearised", "{p}");
         assert!(p["resampling_ci95"][0].as_f64().unwrap() < p["estimate"].as_f64().unwrap());
     }
-    // The hull and fin drag are confounded in forward runs: the fit must say so.
-    assert!(s["warnings"]
+    // A pair correlated beyond ±0.95 is warned about, and only such a pair. With the fin's drag
+    // on its own normal velocity (not on u², as the hull's) forward runs tell the two apart
+    // better than they did (hull–fin ρ ≈ −0.77, against −0.98 with the Seed's "wedge" drag), so
+    // the shipped fit may or may not warn: it must warn exactly when the correlation matrix it
+    // wrote has such an entry.
+    let corr = std::fs::read_to_string(out.join("correlation.csv")).unwrap();
+    let strong = corr.lines().skip(1).enumerate().any(|(i, l)| {
+        l.split(',')
+            .skip(1)
+            .take(i)
+            .any(|c| c.parse::<f64>().unwrap().abs() > 0.95)
+    });
+    let warned = s["warnings"]
         .as_array()
         .unwrap()
         .iter()
-        .any(|w| w.as_str().unwrap().contains("correlated")));
+        .any(|w| w.as_str().unwrap().contains("are correlated"));
+    assert_eq!(warned, strong, "{corr}");
     // The figures say what they show: the correlation matrix labels its rows and columns with
     // the parameters and has a colour bar on [−1, 1]; the residual panels are in units of σ,
     // not of the channel; every PNG is at print resolution (1600 × 1200).

@@ -315,3 +315,76 @@ fn a_metric_that_does_not_apply_is_undefined_not_zero() {
     let (m, _) = load("tendon").run(Maneuver::Surge).expect("runs");
     assert!(metric(&m, "servo_amplitude_deg") > 10.0);
 }
+
+/// What dropping the integral terms of Lighthill's theory costs (docs/model.md §2.4.1). Their
+/// claim to "average to zero over a steady cycle" holds for a tail beating on a vehicle towed
+/// straight (no recoil): over one beat the force they add, −ΔG/Δt of the tail's own fluid
+/// momentum, sums to zero to round-off although it swings by newtons within the beat. Swimming
+/// free, the hull recoils (yaw ±0.8 rad/s) and the rotating frame's ω × G and v × G do not
+/// average out: the measured changes of the speed, the turn and the zig-zag are printed for
+/// docs/model.md (−12 % of steady speed, −1.8 % of radius, −1.9° of first overshoot).
+#[test]
+fn the_dropped_integral_terms_average_out_only_without_recoil_and_are_measured_swimming_free() {
+    let base = load("tendon");
+    let mut with = load("tendon");
+    let robosalmon::config::Model::Tendon(v) = &mut with.model else {
+        unreachable!()
+    };
+    v.integral_terms = true;
+    let robosalmon::config::Model::Tendon(off) = &base.model else {
+        unreachable!()
+    };
+    // Towed straight at 0.6 m/s: ten beats to settle, one measured, at 1 ms.
+    let nu = robosalmon::math::Nu::from_column_slice(&[0.6, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let full = robosalmon::model::vehicle::Input {
+        throttle: 1.0,
+        steer: 0.0,
+        servo_rad: None,
+        switch: None,
+    };
+    use robosalmon::model::vehicle::Vehicle;
+    let (dt, steps) = (1e-3, 1000);
+    let (mut xa, mut xb) = (Default::default(), Default::default());
+    let (mut sum, mut swing) = ([0.0f64; 3], 0.0f64);
+    for k in 0..11 * steps {
+        let t = k as f64 * dt;
+        let a = off.fast_step(&mut xa, &full, t, &nu, dt);
+        let b = v.fast_step(&mut xb, &full, t, &nu, dt);
+        if k >= 10 * steps {
+            for (i, j) in [(0, 0), (1, 1), (2, 5)] {
+                sum[i] += (b.tau[j] - a.tau[j]) / steps as f64;
+            }
+            swing = swing.max((b.tau[1] - a.tau[1]).abs());
+        }
+    }
+    eprintln!("integral terms towed: mean {sum:?} N, N, N·m over a beat; swing {swing:.3} N");
+    assert!(swing > 0.1, "{swing}");
+    for m in sum {
+        assert!(m.abs() < 1e-9, "{sum:?}");
+    }
+    for (which, keys) in [
+        (Maneuver::Surge, &["steady_surge_speed_m_s"][..]),
+        (Maneuver::Turn, &["steady_turn_radius_m"][..]),
+        (
+            Maneuver::Zigzag,
+            &[
+                "first_overshoot_deg",
+                "first_overshoot_deg_min",
+                "first_overshoot_deg_max",
+                "second_overshoot_deg",
+                "initial_turning_time_s",
+            ][..],
+        ),
+    ] {
+        let (a, _) = base.run(which).unwrap();
+        let (b, _) = with.run(which).unwrap();
+        for key in keys {
+            let (x, y) = (metric(&a, key), metric(&b, key));
+            eprintln!(
+                "integral terms: {}.{key}: {x:.4} without, {y:.4} with ({:+.4})",
+                which.name(),
+                y - x
+            );
+        }
+    }
+}

@@ -102,20 +102,26 @@ fn the_shipped_surge_study_ranks_checks_and_repeats_with_the_same_seed() {
     }
     let s = common::cli::summary(&one);
     assert_eq!(s["kind"], "next_test");
-    // The data are forward runs at the default 45° stroke, in which the hull's drag and the
-    // fin's rise together with speed: only a run at another stroke changes the fin's share of
-    // the drag and separates the two. So the best candidate is the one candidate of the file
-    // that sets `tail_amplitude_deg` (whatever its label says).
-    let file: toml::Table = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    let other_stroke: Vec<&str> = file["candidates"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|c| c.get("tail_amplitude_deg").is_some())
-        .map(|c| c["label"].as_str().unwrap())
-        .collect();
-    assert_eq!(other_stroke.len(), 1, "{other_stroke:?}");
-    assert_eq!(s["top"][0], other_stroke[0]);
+    // D-optimal: the best candidate is the one whose predicted covariance has the smallest
+    // determinant, i.e. (for nearly uncorrelated gains) the smallest product of its predicted
+    // widths; the ranking's first row must be that one, and its score the largest. (With the
+    // Seed's "wedge" fin drag this was the one run at another stroke, which alone separated the
+    // hull's drag from the fin's; with the fin's resistive force it is the turn.)
+    let cands = s["candidates"].as_array().unwrap();
+    let score = |c: &serde_json::Value| c["score"].as_f64().unwrap();
+    let product = |c: &serde_json::Value| -> f64 {
+        c["predicted_width95"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_f64().unwrap())
+            .product()
+    };
+    let best = cands.iter().find(|c| c["rank"] == 1).unwrap();
+    assert!(cands.iter().all(|c| score(c) <= score(best)), "{cands:?}");
+    let smallest = cands.iter().map(product).fold(f64::MAX, f64::min);
+    assert!(product(best) <= 1.05 * smallest, "{cands:?}");
+    assert_eq!(s["top"][0], best["label"]);
     assert_eq!(s["top"].as_array().unwrap().len(), 3);
     assert_eq!(s["candidates"].as_array().unwrap().len(), 7);
     // The achieved widths are within 2 % of the predicted ones (measured: 0.5 %; the rest is

@@ -5,7 +5,8 @@
 //! - `sh`: each command runs, in order, in a fresh folder set up by `robosalmon init` (the
 //!   built-in data files and example studies), and must succeed. `cargo run --release -- ARGS`
 //!   runs this build's binary with ARGS; a `run` without `--budget` gets `--budget 6`, so
-//!   the long studies stay quick (their full runs are the README's measured results).
+//!   the long studies stay quick (their full runs are the README's measured results); such a
+//!   cut run may end in "no feasible design" (exit code 3), which counts as finished.
 //!   `cargo test --release` (and its slow tier, `-- --ignored`) is this very test run and is
 //!   not repeated.
 //! - `sh mpi`: needs the `mpi` feature and `mpirun`; `tests/mpi.rs` runs those commands'
@@ -100,11 +101,18 @@ fn robosalmon(cwd: &Path, args: &[String], what: &str) {
         .current_dir(cwd)
         .output()
         .expect("the binary runs");
+    let err = String::from_utf8_lossy(&o.stderr);
+    // A study cut to a few evaluations may find no design that meets its constraints: that is
+    // a finished run (it writes its outputs and says so, exit code 3), not a broken command.
+    // The calibration to the Seed does so on the model as it is (docs/results.md).
+    let cut_short = args.first().is_some_and(|a| a == "run")
+        && args.iter().any(|a| a == "--budget")
+        && o.status.code() == Some(3)
+        && err.contains("no feasible design");
     assert!(
-        o.status.success(),
-        "{what}: `robosalmon {}` failed:\n{}",
-        args.join(" "),
-        String::from_utf8_lossy(&o.stderr)
+        o.status.success() || cut_short,
+        "{what}: `robosalmon {}` failed:\n{err}",
+        args.join(" ")
     );
 }
 

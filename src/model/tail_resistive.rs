@@ -34,14 +34,37 @@ pub struct ResistiveCoefficients {
     /// One per fin strip (depth at the strip's centre, the trapezoid of
     /// [`TailParams::fin_area_m2`]).
     pub fin_kg_per_m: [f64; FIN_STRIPS],
+    /// Added mass of each link, C_s (π/4) ρ h² Δl (kg): the same strips as the hull's
+    /// added mass (`tendon_vehicle::tail_strips`).
+    pub links_added_mass_kg: Vec<f64>,
+    /// Added mass of each fin strip, β (π/4) ρ h² Δl (kg).
+    pub fin_added_mass_kg: [f64; FIN_STRIPS],
 }
 
 impl ResistiveCoefficients {
     /// The coefficients of tail `p` in water of density ρ, with the links' cross-flow drag
-    /// coefficient `p.cross_flow_drag_coefficient` and the fin's `fin_normal_drag_coefficient`.
+    /// coefficient `p.cross_flow_drag_coefficient` and the fin's `fin_normal_drag_coefficient`;
+    /// the sections' added mass with the links' `p.section_added_mass_factor` and the fin's
+    /// shape factor `beta`.
     #[must_use]
-    pub fn new(p: &TailParams, rho_kg_m3: f64, fin_normal_drag_coefficient: f64) -> Self {
+    pub fn new(
+        p: &TailParams,
+        rho_kg_m3: f64,
+        fin_normal_drag_coefficient: f64,
+        beta: f64,
+    ) -> Self {
         let n = p.joints as f64;
+        let strip = std::f64::consts::FRAC_PI_4 * rho_kg_m3;
+        let links_added_mass_kg = (0..p.joints)
+            .map(|k| {
+                let depth = p.link_depth_m((k as f64 + 0.5) / n);
+                p.section_added_mass_factor * strip * depth * depth * p.link_length_m
+            })
+            .collect();
+        let fin_added_mass_kg = std::array::from_fn(|j| {
+            let depth = p.fin_depth_m((j as f64 + 0.5) / FIN_STRIPS as f64);
+            beta * strip * depth * depth * p.fin_chord_m / FIN_STRIPS as f64
+        });
         let links_kg_per_m = (0..p.joints)
             .map(|k| {
                 let depth = p.link_depth_m((k as f64 + 0.5) / n);
@@ -56,6 +79,8 @@ impl ResistiveCoefficients {
         Self {
             links_kg_per_m,
             fin_kg_per_m,
+            links_added_mass_kg,
+            fin_added_mass_kg,
         }
     }
 }
@@ -76,6 +101,11 @@ pub struct TailLoads {
     pub dissipated_w: f64,
     /// ∂p/∂Θ of the trailing edge (m, body axes): the reactive force's lever on the bend.
     pub tip_bend_jacobian_m: [f64; 2],
+    /// The fluid momentum the tail's own motion (relative to the hull) carries alongside it,
+    /// G = Σ m_k (v_own,k · n̂_k) n̂_k, [G_x, G_y, its moment about the body origin] (N·s,
+    /// N·m·s): what the integral terms of Lighthill's theory differentiate (docs/model.md
+    /// §2.4.1). The hull's own motion's share is the strips' added mass in M_A.
+    pub own_fluid_momentum: [f64; 3],
 }
 
 /// The normal force on one section, −k |w| w with w = V · n̂ (N along n̂), and w (m/s).
@@ -110,9 +140,14 @@ pub fn resistive_loads(
     let mut out = TailLoads::default();
     // One section at base-frame point (bx, by) (x₀ aft of joint 1, y₀ to starboard) with
     // bend Jacobian (jx, jy) and direction (c, s).
-    let mut section = |kk: f64, bx: f64, by: f64, jx: f64, jy: f64, c: f64, s: f64| {
+    let mut section = |kk: f64, ma: f64, bx: f64, by: f64, jx: f64, jy: f64, c: f64, s: f64| {
         let (x, y) = (root_x_m - bx, by);
         let (jbx, jby) = (-jx, jy);
+        let g = ma * (jbx * s + jby * c) * bend_rate_rad_s;
+        let (gx, gy) = (g * s, g * c);
+        out.own_fluid_momentum[0] += gx;
+        out.own_fluid_momentum[1] += gy;
+        out.own_fluid_momentum[2] += x * gy - y * gx;
         let vx = u - r * y + jbx * bend_rate_rad_s;
         let vy = v + r * x + jby * bend_rate_rad_s;
         let (f, w) = normal_drag_n(kk, vx, vy, s, c);
@@ -128,7 +163,12 @@ pub fn resistive_loads(
     let (mut c, mut s) = (1.0f64, 0.0f64);
     // Joint k−1's position and bend Jacobian.
     let (mut px, mut py, mut jx, mut jy) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    for (i, &kk) in k.links_kg_per_m.iter().enumerate() {
+    for (i, (&kk, &ma)) in k
+        .links_kg_per_m
+        .iter()
+        .zip(&k.links_added_mass_kg)
+        .enumerate()
+    {
         let cn = c * cd - s * sd;
         s = s * cd + c * sd;
         c = cn;
@@ -136,6 +176,7 @@ pub fn resistive_loads(
         let kn = (i + 1) as f64 * inv_n;
         section(
             kk,
+            ma,
             px + 0.5 * l * c,
             py + 0.5 * l * s,
             jx - 0.5 * l * kn * s,
@@ -150,9 +191,18 @@ pub fn resistive_loads(
     }
     // The fin is rigid on the last link: it points at Θ, ∂(direction)/∂Θ = i · direction.
     let dc = p.fin_chord_m / FIN_STRIPS as f64;
-    for (j, &kk) in k.fin_kg_per_m.iter().enumerate() {
+    for (j, (&kk, &ma)) in k.fin_kg_per_m.iter().zip(&k.fin_added_mass_kg).enumerate() {
         let xi = (j as f64 + 0.5) * dc;
-        section(kk, px + xi * c, py + xi * s, jx - xi * s, jy + xi * c, c, s);
+        section(
+            kk,
+            ma,
+            px + xi * c,
+            py + xi * s,
+            jx - xi * s,
+            jy + xi * c,
+            c,
+            s,
+        );
     }
     let cf = p.fin_chord_m;
     out.tip_bend_jacobian_m = [-(jx - cf * s), jy + cf * c];
@@ -188,7 +238,7 @@ mod tests {
         // the D-H positions (h = 1e-6 s: error ≈ 1e-10 relative), forces by the section formula
         // written out here.
         let p = baseline();
-        let k = ResistiveCoefficients::new(&p, 1000.0, 1.2);
+        let k = ResistiveCoefficients::new(&p, 1000.0, 1.2, 0.8);
         let (root, uvr) = (-0.3, [0.55, -0.04, 0.3]);
         let w = 2.0 * std::f64::consts::PI;
         let bend = |t: f64| 0.5 * (w * t).sin();
@@ -205,7 +255,14 @@ mod tests {
             .chain(k.fin_kg_per_m.iter())
             .copied()
             .collect();
+        let masses: Vec<f64> = k
+            .links_added_mass_kg
+            .iter()
+            .chain(k.fin_added_mass_kg.iter())
+            .copied()
+            .collect();
         let (mut fx, mut fy, mut n, mut q, mut d) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut g = [0.0f64; 3];
         for i in 0..now.len() {
             let (x, y, ang) = now[i];
             let (ox, oy) = ((a[i].0 - b[i].0) / (2.0 * h), (a[i].1 - b[i].1) / (2.0 * h));
@@ -219,6 +276,12 @@ mod tests {
             n += x * sy - y * sx;
             q += (sx * ox + sy * oy) / rate;
             d -= f * wn;
+            // The own motion's fluid momentum m (v_own · n̂) n̂.
+            let wo = ox * ang.sin() + oy * ang.cos();
+            let (gx, gy) = (masses[i] * wo * ang.sin(), masses[i] * wo * ang.cos());
+            g[0] += gx;
+            g[1] += gy;
+            g[2] += x * gy - y * gx;
         }
         let sh = (bend(t) / 20.0).sin();
         let ch = (bend(t) / 20.0).cos();
@@ -228,6 +291,9 @@ mod tests {
         assert_relative_eq!(got.yaw_moment_n_m, n, max_relative = 1e-7);
         assert_relative_eq!(got.bend_force_n_m, q, max_relative = 1e-7);
         assert_relative_eq!(got.dissipated_w, d, max_relative = 1e-7);
+        for (got, want) in got.own_fluid_momentum.iter().zip(g) {
+            assert_relative_eq!(*got, want, max_relative = 1e-7);
+        }
         // The trailing edge's Jacobian: its position's derivative in Θ.
         let tip = |bd: f64| {
             let (x0, y0, _) = dh_forward(&[bd / 10.0; 10], p.link_length_m, p.fin_chord_m);
@@ -263,7 +329,7 @@ mod tests {
     #[test]
     fn a_straight_tail_at_rest_in_still_water_gets_no_force() {
         let p = baseline();
-        let k = ResistiveCoefficients::new(&p, 1000.0, 1.2);
+        let k = ResistiveCoefficients::new(&p, 1000.0, 1.2, 0.8);
         let got = resistive_loads(&p, &k, -0.3, 0.0, 1.0, 0.0, [0.0; 3]);
         assert!(got.force_x_n.abs() < 1e-300);
         assert!(got.force_y_n.abs() < 1e-300);
@@ -278,7 +344,7 @@ mod tests {
     fn a_straight_tail_in_sway_gets_the_cross_flow_drag_of_its_side_area() {
         // Pure sway v at no bend: every section meets v normally, F_y = −Σ k |v| v.
         let p = baseline();
-        let k = ResistiveCoefficients::new(&p, 1000.0, 1.2);
+        let k = ResistiveCoefficients::new(&p, 1000.0, 1.2, 0.8);
         let v = 0.2;
         let got = resistive_loads(&p, &k, -0.3, 0.0, 1.0, 0.0, [0.0, v, 0.0]);
         let sum: f64 = k.links_kg_per_m.iter().chain(&k.fin_kg_per_m).sum();

@@ -107,6 +107,14 @@ pub struct TendonVehicle {
     pub virtual_mass_kg_per_m: f64,
     /// ½ ρ C_D h Δl of each link and fin strip, for the resistive forces.
     pub resistive: ResistiveCoefficients,
+    /// Whether the hull also takes the integral terms of Lighthill's theory for the tail's own
+    /// motion, −dG/dt with G its fluid momentum alongside the tail (over each fast sub-step
+    /// −ΔG/Δt in body axes, so that their impulse there is exactly ΔG, plus the rotating
+    /// frame's ω × G and v × G of Kirchhoff's equations; the servo's load does not include
+    /// them).
+    /// Off in every shipped vehicle, as in the Seed's tail-tip model; a test turns it on to
+    /// measure what dropping them costs at a zig-zag's switch (docs/model.md §2.4.1).
+    pub integral_terms: bool,
     /// ½ ρ C_f S_wet of the jointed tail (kg/m).
     pub tail_drag_kg_per_m: f64,
     amplitude_rad: f64,
@@ -250,7 +258,9 @@ impl TendonVehicleParams {
                 &self.tail,
                 rho,
                 self.thrust.fin_drag_coefficient,
+                self.thrust.lighthill_beta,
             ),
+            integral_terms: false,
             tail_drag_kg_per_m: 0.5 * rho * self.thrust.tail_skin_friction_coefficient * wetted_m2,
             amplitude_rad: self.drive.amplitude_deg.to_radians(),
             max_offset_rad: self.drive.max_offset_deg.to_radians(),
@@ -405,17 +415,30 @@ impl TendonVehicle {
         let e = self
             .servo
             .step(&mut x.servo, cmd_rad, f.servo_load_torque_n_m, dt_s);
-        x.tail = Some(self.tail_state(&x.servo));
+        let next = self.tail_state(&x.servo);
+        x.tail = Some(next);
         let (fr, rs) = (f.reactive_n, f.resistive);
+        let mut tau = Tau::new(
+            fr[0] + rs.force_x_n,
+            fr[1] + rs.force_y_n,
+            0.0,
+            0.0,
+            0.0,
+            tip.x_m * fr[1] - tip.y_m * fr[0] + rs.yaw_moment_n_m,
+        );
+        if self.integral_terms {
+            let g1 = self.tail_forces(&next, nu).resistive.own_fluid_momentum;
+            let g0 = rs.own_fluid_momentum;
+            // Kirchhoff's equations for the momentum G in the rotating body frame: the force
+            // −(dG/dt + ω × G), the moment −(dH/dt + v × G), at the step's mean G.
+            let (gx, gy) = (0.5 * (g0[0] + g1[0]), 0.5 * (g0[1] + g1[1]));
+            let (u, v, r) = (nu[0], nu[1], nu[5]);
+            tau[0] -= (g1[0] - g0[0]) / dt_s - r * gy;
+            tau[1] -= (g1[1] - g0[1]) / dt_s + r * gx;
+            tau[5] -= (g1[2] - g0[2]) / dt_s + (u * gy - v * gx);
+        }
         FastOut {
-            tau: Tau::new(
-                fr[0] + rs.force_x_n,
-                fr[1] + rs.force_y_n,
-                0.0,
-                0.0,
-                0.0,
-                tip.x_m * fr[1] - tip.y_m * fr[0] + rs.yaw_moment_n_m,
-            ),
+            tau,
             aux: [0.0; 3],
             power_w: e.mean_power_w,
         }
