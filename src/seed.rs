@@ -154,18 +154,50 @@ pub fn seed_value(kind: VehicleKind, metric: &str) -> Option<&'static SeedValue>
 /// (within 5 %)", or "not reached: Seed 11, model 1.5 (within 2.5 points needed); the best
 /// reachable inside the ranges is 8.29" (or, when a design inside the ranges did reach it,
 /// "reachable inside the ranges (the calibration's closest: …)").
+///
+/// A metric averaged over execute phases (the tendon vehicle's turn and zig-zag) counts as
+/// reached only when its whole range over the phases, `phases` = (lowest, highest), lies
+/// within the tolerance: the Seed's one run fell at one phase, so a mean inside the tolerance
+/// with phases outside it reaches nothing for certain. When the Seed's value lies inside the
+/// phase range but the range is wider than the tolerance the verdict is "within the phase
+/// spread", with the numbers; it does not count as reached.
 #[must_use]
-pub fn number_verdict(sv: &SeedValue, model: f64) -> (bool, String) {
+pub fn number_verdict(sv: &SeedValue, model: f64, phases: Option<(f64, f64)>) -> (bool, String) {
     let tol = sv.tolerance.describe(sv.unit);
-    if sv.tolerance.admits(sv.value, model) {
+    let spread = phases.filter(|(lo, hi)| lo.is_finite() && hi.is_finite() && hi > lo);
+    let whole = spread.is_none_or(|(lo, hi)| {
+        sv.tolerance.admits(sv.value, lo) && sv.tolerance.admits(sv.value, hi)
+    });
+    if sv.tolerance.admits(sv.value, model) && whole {
+        let over = spread.map_or(String::new(), |(lo, hi)| {
+            format!(
+                ", and so is every execute phase, {} … {}",
+                fmt3(lo),
+                fmt3(hi)
+            )
+        });
         return (
             true,
             format!(
-                "reached: {} against the Seed's {} ({tol})",
+                "reached: {} against the Seed's {} ({tol}){over}",
                 fmt3(model),
                 fmt3(sv.value)
             ),
         );
+    }
+    if let Some((lo, hi)) = spread {
+        if (lo..=hi).contains(&sv.value) || sv.tolerance.admits(sv.value, model) {
+            return (
+                false,
+                format!(
+                    "within the phase spread, not reached: Seed {}, model {} (mean) and {} … {} over the execute phases; the whole range must lie {tol}",
+                    fmt3(sv.value),
+                    fmt3(model),
+                    fmt3(lo),
+                    fmt3(hi)
+                ),
+            );
+        }
     }
     let best = REACHABLE
         .iter()
@@ -189,6 +221,16 @@ pub fn number_verdict(sv: &SeedValue, model: f64) -> (bool, String) {
             fmt3(model)
         ),
     )
+}
+
+/// The execute-phase range of row `r` for vehicle `kind` (the tendon vehicle's phase-averaged
+/// metrics; `None` for the others).
+#[must_use]
+pub fn phase_range(r: &SeedRow, kind: VehicleKind) -> Option<(f64, f64)> {
+    match kind {
+        VehicleKind::Tendon => r.phase_range_tendon,
+        _ => None,
+    }
 }
 
 fn fmt3(x: f64) -> String {
@@ -432,7 +474,7 @@ pub fn markdown(rows: &[SeedRow]) -> String {
         s.push_str(&format!(
             "- {who}, {}: {}\n",
             sv.quantity,
-            number_verdict(sv, model).1
+            number_verdict(sv, model, phase_range(r, sv.kind)).1
         ));
     }
     s
@@ -445,18 +487,44 @@ mod tests {
     #[test]
     fn verdicts_say_reached_or_give_the_best_reachable_value() {
         let radius = &SEED_VALUES[0];
-        let (ok, text) = number_verdict(radius, 1.10);
+        let (ok, text) = number_verdict(radius, 1.10, None);
         assert!(ok, "{text}");
         assert!(text.starts_with("reached: 1.1 against the Seed's 1.08 (within 5 %)"));
-        let (ok, text) = number_verdict(radius, 1.3);
+        let (ok, text) = number_verdict(radius, 1.3, None);
         assert!(!ok);
         assert!(text.contains("not reached: Seed 1.08, model 1.3"), "{text}");
         let overshoot = &SEED_VALUES[1];
-        let (ok, text) = number_verdict(overshoot, 1.5);
+        let (ok, text) = number_verdict(overshoot, 1.5, None);
         assert!(!ok);
         assert!(text.contains("within 2.5 points needed"), "{text}");
         assert!(text.contains("reachable inside the ranges"), "{text}");
-        assert!(!number_verdict(overshoot, f64::NAN).0);
+        assert!(!number_verdict(overshoot, f64::NAN, None).0);
+    }
+
+    #[test]
+    fn a_phase_averaged_number_is_reached_only_when_every_phase_is() {
+        // The Seed's 11 % ± 2.5 points.
+        let overshoot = &SEED_VALUES[1];
+        assert!((overshoot.value - 11.0).abs() < 1e-12);
+        let (ok, text) = number_verdict(overshoot, 11.5, Some((9.0, 13.4)));
+        assert!(ok, "{text}");
+        assert!(text.contains("every execute phase, 9 … 13.4"), "{text}");
+        // The mean is within 2.5 points, a phase is not.
+        let (ok, text) = number_verdict(overshoot, 10.1, Some((-5.8, 17.6)));
+        assert!(!ok, "{text}");
+        assert!(
+            text.starts_with("within the phase spread, not reached"),
+            "{text}"
+        );
+        assert!(text.contains("-5.8 … 17.6"), "{text}");
+        // The mean is off, the Seed's value inside the spread.
+        let (ok, text) = number_verdict(overshoot, -0.488, Some((-14.07, 15.86)));
+        assert!(!ok && text.starts_with("within the phase spread"), "{text}");
+        // Off, and the spread does not reach it either.
+        let (ok, text) = number_verdict(overshoot, 1.0, Some((-2.0, 4.0)));
+        assert!(!ok && text.starts_with("not reached"), "{text}");
+        // No spread (a single-run metric): the mean alone decides.
+        assert!(number_verdict(overshoot, 12.0, Some((12.0, 12.0))).0);
     }
 
     #[test]

@@ -227,18 +227,36 @@ fn seed_comparison_writes_the_seeds_figures_and_numbers_and_rebuilds_identically
         let table: f64 = row(&html, metric)[col].parse().unwrap();
         // The metrics table shows four significant digits, the Seed's table three decimals.
         approx::assert_relative_eq!(model, table, max_relative = 1e-3);
-        let within = if metric.starts_with("turn.") {
-            (model - seed).abs() <= 0.05 * seed
-        } else {
-            (model - seed).abs() <= 2.5
+        let admits = |x: f64| {
+            if metric.starts_with("turn.") {
+                (x - seed).abs() <= 0.05 * seed
+            } else {
+                (x - seed).abs() <= 2.5
+            }
         };
+        // A phase-averaged number is reached only when every execute phase is.
+        let phases: Vec<f64> = cells[4]
+            .split(" … ")
+            .filter_map(|c| c.parse::<f64>().ok())
+            .collect();
+        let within = admits(model) && phases.iter().all(|&p| admits(p));
         assert_eq!(
             verdict.starts_with("reached: "),
             within,
             "{quantity} / {vehicle}: {verdict}"
         );
+        let spread = phases.len() == 2
+            && !within
+            && (admits(model) || (phases[0]..=phases[1]).contains(&seed));
+        assert_eq!(
+            verdict.starts_with("within the phase spread"),
+            spread,
+            "{quantity} / {vehicle}: {verdict}"
+        );
         assert!(
-            verdict.starts_with("reached: ") || verdict.starts_with("not reached: "),
+            verdict.starts_with("reached: ")
+                || verdict.starts_with("not reached: ")
+                || verdict.starts_with("within the phase spread, not reached: "),
             "{verdict}"
         );
     }

@@ -413,7 +413,7 @@ fn the_calibrated_defaults_reach_the_seeds_numbers_and_findings() {
             VehicleKind::Propeller => r.ours_propeller,
             VehicleKind::Auv => continue,
         };
-        let (reached, text) = number_verdict(sv, model);
+        let (reached, text) = number_verdict(sv, model, robosalmon::seed::phase_range(r, sv.kind));
         let missed = MISSED_UNTIL_RECALIBRATED.contains(&(sv.kind, sv.metric));
         assert_eq!(reached, !missed, "{:?} {}: {text}", sv.kind, sv.metric);
     }

@@ -67,7 +67,12 @@ fn seed_tables(s: &Stored, doc: &mut Doc) {
                 num(sv.value, 3),
                 num(ours, 3),
                 phases,
-                crate::seed::number_verdict(sv, ours).1,
+                crate::seed::number_verdict(
+                    sv,
+                    ours,
+                    (lo.is_finite() && hi.is_finite()).then_some((lo, hi)),
+                )
+                .1,
                 sv.source.to_string(),
             ]);
         }
