@@ -164,10 +164,11 @@ fn the_tail_fin_added_mass_and_the_lighthill_thrust_share_one_beta() {
     let strips = |beta: f64| {
         robosalmon::model::tendon_vehicle::tail_strips(&a.p.tail, beta, -a.p.hull.semi_major_m)
     };
+    // The links come first (one strip each), the fin's strips after them.
+    let links = a.p.tail.joints;
     let fin = |beta: f64| -> f64 {
-        strips(beta)
+        strips(beta)[links..]
             .iter()
-            .filter(|s| s.drag_coefficient == 0.0)
             .map(|s| s.added_mass_factor * s.depth_m * s.depth_m * s.length_m)
             .sum()
     };
@@ -177,9 +178,12 @@ fn the_tail_fin_added_mass_and_the_lighthill_thrust_share_one_beta() {
         quarter_pi_rho * (fin(0.9) - fin(0.6)),
         max_relative = 1e-9
     );
-    assert!(strips(0.9)
+    assert_eq!(
+        strips(0.9).len(),
+        links + robosalmon::model::tail::FIN_STRIPS
+    );
+    assert!(strips(0.9)[..links]
         .iter()
-        .filter(|s| s.drag_coefficient > 0.0)
         .all(|s| s.added_mass_factor.to_bits() == a.p.tail.section_added_mass_factor.to_bits()));
 }
 

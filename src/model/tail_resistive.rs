@@ -104,8 +104,33 @@ pub struct TailLoads {
     /// The fluid momentum the tail's own motion (relative to the hull) carries alongside it,
     /// G = Σ m_k (v_own,k · n̂_k) n̂_k, [G_x, G_y, its moment about the body origin] (N·s,
     /// N·m·s): what the integral terms of Lighthill's theory differentiate (docs/model.md
-    /// §2.4.1). The hull's own motion's share is the strips' added mass in M_A.
+    /// §2.4.1). The hull's own motion's share is the strips' added mass in M_A. Zero unless
+    /// asked for ([`resistive_loads`]'s `MOMENTUM`).
     pub own_fluid_momentum: [f64; 3],
+}
+
+/// The fluid momentum the tail's own motion carries alongside it (see
+/// [`TailLoads::own_fluid_momentum`]), for the tail state given as in [`resistive_loads`]; it
+/// does not depend on the vehicle's motion.
+#[must_use]
+pub fn own_fluid_momentum(
+    p: &TailParams,
+    k: &ResistiveCoefficients,
+    root_x_m: f64,
+    sin_half_joint: f64,
+    cos_half_joint: f64,
+    bend_rate_rad_s: f64,
+) -> [f64; 3] {
+    resistive_loads::<true>(
+        p,
+        k,
+        root_x_m,
+        sin_half_joint,
+        cos_half_joint,
+        bend_rate_rad_s,
+        [0.0; 3],
+    )
+    .own_fluid_momentum
 }
 
 /// The normal force on one section, −k |w| w with w = V · n̂ (N along n̂), and w (m/s).
@@ -119,11 +144,13 @@ pub fn normal_drag_n(k_kg_per_m: f64, vx_m_s: f64, vy_m_s: f64, sin: f64, cos: f
 /// The resistive loads of the uniformly bent tail (θ_i = Θ/n, given as the sine and cosine of
 /// half a joint angle, as the tendon gives them) bending at `bend_rate_rad_s`, on a vehicle
 /// moving at (u, v, r), with joint 1 at body x = `root_x_m`. One pass over the links and the
-/// fin's strips, the link directions advanced by a rotation; no allocation.
+/// fin's strips, the link directions advanced by a rotation; no allocation. The fluid momentum
+/// of the tail's own motion is formed only when `MOMENTUM` is true (the integral terms'
+/// measurement, [`own_fluid_momentum`]); the simulation's fast loop leaves it out.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 #[must_use]
-pub fn resistive_loads(
+pub fn resistive_loads<const MOMENTUM: bool>(
     p: &TailParams,
     k: &ResistiveCoefficients,
     root_x_m: f64,
@@ -143,11 +170,13 @@ pub fn resistive_loads(
     let mut section = |kk: f64, ma: f64, bx: f64, by: f64, jx: f64, jy: f64, c: f64, s: f64| {
         let (x, y) = (root_x_m - bx, by);
         let (jbx, jby) = (-jx, jy);
-        let g = ma * (jbx * s + jby * c) * bend_rate_rad_s;
-        let (gx, gy) = (g * s, g * c);
-        out.own_fluid_momentum[0] += gx;
-        out.own_fluid_momentum[1] += gy;
-        out.own_fluid_momentum[2] += x * gy - y * gx;
+        if MOMENTUM {
+            let g = ma * (jbx * s + jby * c) * bend_rate_rad_s;
+            let (gx, gy) = (g * s, g * c);
+            out.own_fluid_momentum[0] += gx;
+            out.own_fluid_momentum[1] += gy;
+            out.own_fluid_momentum[2] += x * gy - y * gx;
+        }
         let vx = u - r * y + jbx * bend_rate_rad_s;
         let vy = v + r * x + jby * bend_rate_rad_s;
         let (f, w) = normal_drag_n(kk, vx, vy, s, c);
@@ -285,7 +314,7 @@ mod tests {
         }
         let sh = (bend(t) / 20.0).sin();
         let ch = (bend(t) / 20.0).cos();
-        let got = resistive_loads(&p, &k, root, sh, ch, rate, uvr);
+        let got = resistive_loads::<true>(&p, &k, root, sh, ch, rate, uvr);
         assert_relative_eq!(got.force_x_n, fx, max_relative = 1e-7);
         assert_relative_eq!(got.force_y_n, fy, max_relative = 1e-7);
         assert_relative_eq!(got.yaw_moment_n_m, n, max_relative = 1e-7);
@@ -330,12 +359,12 @@ mod tests {
     fn a_straight_tail_at_rest_in_still_water_gets_no_force() {
         let p = baseline();
         let k = ResistiveCoefficients::new(&p, 1000.0, 1.2, 0.8);
-        let got = resistive_loads(&p, &k, -0.3, 0.0, 1.0, 0.0, [0.0; 3]);
+        let got = resistive_loads::<false>(&p, &k, -0.3, 0.0, 1.0, 0.0, [0.0; 3]);
         assert!(got.force_x_n.abs() < 1e-300);
         assert!(got.force_y_n.abs() < 1e-300);
         assert!(got.dissipated_w.abs() < 1e-300);
         // Towed straight: the flow runs along every section (w = 0), no normal force either.
-        let towed = resistive_loads(&p, &k, -0.3, 0.0, 1.0, 0.0, [0.6, 0.0, 0.0]);
+        let towed = resistive_loads::<false>(&p, &k, -0.3, 0.0, 1.0, 0.0, [0.6, 0.0, 0.0]);
         assert!(towed.force_y_n.abs() < 1e-300);
         assert!(towed.force_x_n.abs() < 1e-300);
     }
@@ -346,13 +375,13 @@ mod tests {
         let p = baseline();
         let k = ResistiveCoefficients::new(&p, 1000.0, 1.2, 0.8);
         let v = 0.2;
-        let got = resistive_loads(&p, &k, -0.3, 0.0, 1.0, 0.0, [0.0, v, 0.0]);
+        let got = resistive_loads::<false>(&p, &k, -0.3, 0.0, 1.0, 0.0, [0.0, v, 0.0]);
         let sum: f64 = k.links_kg_per_m.iter().chain(&k.fin_kg_per_m).sum();
         assert_relative_eq!(got.force_y_n, -sum * v * v, max_relative = 1e-14);
         assert_relative_eq!(got.dissipated_w, sum * v * v * v, max_relative = 1e-14);
         // A bend rate on a still vehicle: the sections resist it, Q_Θ opposes Θ̇ and the
         // water takes power.
-        let moving = resistive_loads(&p, &k, -0.3, 0.0, 1.0, 1.5, [0.0; 3]);
+        let moving = resistive_loads::<false>(&p, &k, -0.3, 0.0, 1.0, 1.5, [0.0; 3]);
         assert!(moving.bend_force_n_m < 0.0);
         assert_relative_eq!(
             -moving.bend_force_n_m * 1.5,

@@ -130,8 +130,8 @@ pub struct TendonVehicle {
 /// ([`tail::FIN_STRIPS`], depth tapering peduncle → span), on the straight tail, for the hull's
 /// added mass: the links with their section factor (blunt rectangular sections), the fin with
 /// Lighthill's β, the same shape factor as its trailing-edge virtual mass (one fin, one factor;
-/// docs/model.md §2.4). None carries the hull's cross-flow drag: every section's drag is the
-/// resistive force at its own velocity on the bent, moving tail, computed in the fast loop
+/// docs/model.md §2.4). Their drag is not the hull's: every section's drag is the resistive
+/// force at its own velocity on the bent, moving tail, computed in the fast loop
 /// ([`tail_resistive`]).
 #[must_use]
 pub fn tail_strips(t: &TailParams, beta: f64, root_x_m: f64) -> Vec<Strip> {
@@ -143,7 +143,6 @@ pub fn tail_strips(t: &TailParams, beta: f64, root_x_m: f64) -> Vec<Strip> {
             depth_m: t.link_depth_m((k as f64 + 0.5) / n),
             length_m: t.link_length_m,
             added_mass_factor: t.section_added_mass_factor,
-            drag_coefficient: 0.0,
         });
     }
     let x_hinge = root_x_m - t.jointed_length_m();
@@ -155,7 +154,6 @@ pub fn tail_strips(t: &TailParams, beta: f64, root_x_m: f64) -> Vec<Strip> {
             depth_m: t.fin_depth_m((k as f64 + 0.5) / m),
             length_m: dc,
             added_mass_factor: beta,
-            drag_coefficient: 0.0,
         });
     }
     s
@@ -361,7 +359,7 @@ impl TendonVehicle {
     pub fn tail_forces(&self, ts: &TailState, nu: &Nu) -> TailForces {
         let tip = ts.tip;
         let (u, v, r) = (nu[0], nu[1], nu[5]);
-        let resistive = tail_resistive::resistive_loads(
+        let resistive = tail_resistive::resistive_loads::<false>(
             &self.p.tail,
             &self.resistive,
             self.root_x_m,
@@ -427,8 +425,17 @@ impl TendonVehicle {
             tip.x_m * fr[1] - tip.y_m * fr[0] + rs.yaw_moment_n_m,
         );
         if self.integral_terms {
-            let g1 = self.tail_forces(&next, nu).resistive.own_fluid_momentum;
-            let g0 = rs.own_fluid_momentum;
+            let g = |t: &TailState| {
+                tail_resistive::own_fluid_momentum(
+                    &self.p.tail,
+                    &self.resistive,
+                    self.root_x_m,
+                    t.sin_half_joint,
+                    t.tip.cos_half_joint,
+                    t.tip.angle_rate_rad_s,
+                )
+            };
+            let (g0, g1) = (g(&ts), g(&next));
             // Kirchhoff's equations for the momentum G in the rotating body frame: the force
             // −(dG/dt + ω × G), the moment −(dH/dt + v × G), at the step's mean G.
             let (gx, gy) = (0.5 * (g0[0] + g1[0]), 0.5 * (g0[1] + g1[1]));

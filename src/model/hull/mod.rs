@@ -296,9 +296,6 @@ pub struct Strip {
     /// Factor C_s on the 2-D added mass (π/4) ρ h² dx of the section (–): 1 for a flat plate
     /// or any ellipse, above 1 for blunt rectangular sections, below 1 for 3-D end effects.
     pub added_mass_factor: f64,
-    /// Cross-flow drag coefficient of the section (–); 0 for none (the caudal fin, whose
-    /// lateral load is the Lighthill reactive force).
-    pub drag_coefficient: f64,
 }
 
 /// Lamb's k-factors (k₁ surge, k₂ sway/heave, k′ pitch/yaw) of a prolate spheroid with
@@ -454,8 +451,8 @@ pub struct Hull {
 
 impl Hull {
     /// Builds the hull with extra `appendages` strips (tail, fin) that add sway/yaw added
-    /// mass (each with its own factor on the strip value (π/4) ρ h² dx) and cross-flow drag,
-    /// and the vehicle's own `parts` inside the hull's mass budget.
+    /// mass (each with its own factor on the strip value (π/4) ρ h² dx; their drag is the
+    /// vehicle's, not the hull's), and the vehicle's own `parts` inside the hull's mass budget.
     ///
     /// # Errors
     /// If the parameters are invalid, the parts weigh as much as the vehicle, or M is not
@@ -544,13 +541,6 @@ impl Hull {
                 x,
                 0.5 * rho * p.cross_flow_drag_coefficient * h * dx,
                 p.cross_flow_in_heave,
-            );
-        }
-        for s in appendages.iter().filter(|s| s.drag_coefficient > 0.0) {
-            strips.push(
-                s.x_m,
-                0.5 * rho * s.drag_coefficient * s.depth_m * s.length_m,
-                false,
             );
         }
         strips.pad();

@@ -77,7 +77,6 @@ fn coriolis_matrix_is_skew_symmetric_with_no_power() {
         depth_m: 0.08,
         length_m: 0.2,
         added_mass_factor: 1.0,
-        drag_coefficient: 0.7,
     }];
     for mode in [AddedMassCoriolis::Full, AddedMassCoriolis::MssReduced] {
         let mut p = baseline();
@@ -113,7 +112,6 @@ fn mass_matrix_is_symmetric_positive_definite() {
         depth_m: 0.1,
         length_m: 0.3,
         added_mass_factor: 1.0,
-        drag_coefficient: 0.7,
     }];
     let h = Hull::build(&baseline(), &env, &tail, &[]).unwrap();
     assert_relative_eq!(h.M, h.M.transpose(), epsilon = 1e-15);
